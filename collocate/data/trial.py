@@ -28,6 +28,9 @@ FEET = ("right", "left")
 _FOOT_ALIASES = {"right": "right", "r": "right", "left": "left", "l": "left"}
 GRAVITY = 9.80665  # m/s²
 _TRANSLATION = re.compile(r"(^|_)t[xyz](_|$)|translation", re.IGNORECASE)
+# Coupled coordinates (Rajagopal/Lai patella "knee_angle_r_beta"): OpenSim's degree conversion skips them,
+# so a file with inDegrees=yes holds them in radians already.
+_COUPLED = re.compile(r"_beta$")
 
 
 def coordinate_name(label: str) -> str:
@@ -45,6 +48,8 @@ def is_translational(name: str) -> bool:
 def read_coordinates(path: str | os.PathLike | Table) -> tuple[Table, list[str]]:
     """IK coordinates with plain OpenSim names, rotations in rad, translations in m; and the conversions made.
 
+    Translations: names ``*_tx/_ty/_tz`` or containing 'translation'; everything else is a rotation.
+
     Warns (:class:`DataWarning`) when a file that says radians holds rotations beyond 2π (plainly degrees).
     """
     table = path if isinstance(path, Table) else read_storage(path)
@@ -54,8 +59,10 @@ def read_coordinates(path: str | os.PathLike | Table) -> tuple[Table, list[str]]
     rotational = np.array([not is_translational(n) for n in names], dtype=bool)
     notes = []
     if table.in_degrees:
-        data[:, rotational] = np.deg2rad(data[:, rotational])
-        notes.append(f"{display_path(table.source)}: rotational coordinates degrees -> rad")
+        convert = rotational & np.array([not _COUPLED.search(n) for n in names], dtype=bool)
+        data[:, convert] = np.deg2rad(data[:, convert])
+        notes.append(f"{display_path(table.source)}: rotational coordinates degrees -> rad "
+                     "(coupled *_beta coordinates left as stored: OpenSim writes them in rad)")
     else:
         _warn_if_degrees(table, names, data, rotational)
     if len(set(names)) != len(names):
