@@ -49,6 +49,8 @@ def main(argv: list[str] | None = None) -> int:
     except CollocateError as exc:
         print(f"collocate {args.command}: error: {exc}", file=sys.stderr)
         return 2
+    except BrokenPipeError:  # output piped into `head` and the like
+        return 0
 
 
 if __name__ == "__main__":
