@@ -31,8 +31,8 @@ def summary(trial, threshold_n: float) -> dict:
     """The report as a JSON-ready dict (times in s of the files' time base)."""
     bw = trial.body_weight_n
     feet = list(trial.feet)
-    events = {f: {"heel_strike": trial.events(f, threshold_n).heel_strike.tolist(),
-                  "toe_off": trial.events(f, threshold_n).toe_off.tolist()} for f in feet}
+    detected = {f: trial.events(f, threshold_n) for f in feet}
+    events = {f: {"heel_strike": e.heel_strike.tolist(), "toe_off": e.toe_off.tolist()} for f, e in detected.items()}
     peaks = {f: trial.peak_vertical_n(f) for f in feet}
     ik, grf = trial.coordinates.time, trial.foot(feet[0]).time
     return {

@@ -131,7 +131,7 @@ def _loaded(force: np.ndarray, up: int, threshold: float) -> np.ndarray:
     return np.abs(force[:, up]) > threshold
 
 
-def _length_scale(points, forces, up, source) -> tuple[float, str]:
+def _length_scale(points, forces, up) -> tuple[float, str]:
     """1.0 for metres, 1e-3 for millimetres: judged from the loaded points (no walking lab spans 20 m)."""
     loaded = [p[_loaded(f, up, DEFAULT_THRESHOLD_N)] for p, f in zip(points, forces)]
     values = np.concatenate([np.abs(p).ravel() for p in loaded]) if loaded else np.zeros(0)
@@ -174,7 +174,7 @@ def grf_from_table(table: Table, *, length_unit=None, up_axis=None, representati
         raise DataError(f"vertical axis {'xyz'[up] if isinstance(up, int) else up_axis!r}: expected y or z", source=source)
     conversions = []
     if length_unit is None:
-        scale, note = _length_scale([v[1] for v in raw.values()], forces, up, source)
+        scale, note = _length_scale([v[1] for v in raw.values()], forces, up)
     elif length_unit in ("m", "mm"):
         scale, note = (1.0, "") if length_unit == "m" else (1e-3, "lengths mm -> m, moments N·mm -> N·m")
     else:
