@@ -1,0 +1,36 @@
+"""`collocate import-osim MODEL.osim -o MODEL.xml`: an OpenSim model as a torque-driven MJCF (docs/osim-import.md)."""
+
+from __future__ import annotations
+
+HELP = "convert an OpenSim .osim model to a collocate MJCF (same kinematics and inertia, torque actuators)"
+
+
+def add_arguments(parser) -> None:
+    parser.add_argument("model", help="the OpenSim model (.osim, OpenSim 4 format)")
+    parser.add_argument("-o", "--output", required=True, help="the MJCF file to write")
+    parser.add_argument("--add-knee-dofs", action="store_true",
+                        help="add knee_adduction_{r,l} and knee_rotation_{r,l} hinges at the knee centre")
+    parser.add_argument("--contact", choices=("falisse2019", "model"), default="falisse2019",
+                        help="contact spheres: Falisse et al. 2019 set A scaled to the foot (default) or the "
+                             "model's ContactGeometrySet")
+    parser.add_argument("--lock", nargs="*", metavar="COORD", default=None,
+                        help="coordinates to fix at their default value, replacing the default set (the "
+                             "model's locked coordinates + arms, wrists, mtp); `--lock` alone locks nothing")
+
+
+def run(args) -> int:
+    from ..errors import display_path
+    from ..osim_import import import_osim, write_mjcf
+
+    report = import_osim(args.model, add_knee_dofs=args.add_knee_dofs, contact=args.contact, lock=args.lock)
+    write_mjcf(report, args.output)
+    print(f"wrote {display_path(args.output)}: {len(report.coordinates)} coordinates "
+          f"({', '.join(report.coordinates)})")
+    if report.locked:
+        print("locked: " + ", ".join(f"{n}={v:.4g}" for n, v in report.locked.items()))
+    for dependent, (independent, error, unit) in report.fit_errors.items():
+        shown = f"{error * 1e3:.3g} mm" if unit == "m" else f"{error:.3g} rad"
+        print(f"coupled {dependent} = quartic({independent}): max fit error {shown}")
+    for notice in report.notices:
+        print(f"notice: {notice}")
+    return 0
