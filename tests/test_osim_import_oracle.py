@@ -18,6 +18,7 @@ from tests.osim_import_helpers import DATASETS, ORACLE_SCRIPT, MjEvaluator, read
 
 FRAMES = 24
 RIGID_TOL = 1e-6  # m
+LEVER = 1.0  # m: bound on the distance from a coupled hinge to any point it moves (rad error → m)
 
 
 def _oracle(model_path, degrees, ik, qd, qdd):
@@ -59,7 +60,7 @@ def _tolerances(ev: MjEvaluator, report) -> np.ndarray:
     m = ev.m
     own = np.zeros(m.nbody)
     for name, (_, err, unit) in report.fit_errors.items():
-        own[m.jnt_bodyid[ev.joint[name]]] += err * (1.0 if unit == "m" else 1.0)
+        own[m.jnt_bodyid[ev.joint[name]]] += err * (1.0 if unit == "m" else LEVER)
     tol = np.full(m.nbody, RIGID_TOL)
     for b in range(1, m.nbody):
         tol[b] = tol[m.body_parentid[b]] + own[b]

@@ -145,11 +145,9 @@ def parse_function(doc: OsimXml, el) -> Function:
         x, y = doc.floats(el, "x"), doc.floats(el, "y")
         if x.size != y.size or x.size < 2 or np.any(np.diff(x) <= 0):
             raise doc.error(el, f"{tag} needs at least 2 points with increasing x and as many y as x")
-        if x.size == 2 or tag == "PiecewiseLinearFunction" and x.size == 2:
+        if x.size == 2:  # every spline type is the straight line through two points
             slope = (y[1] - y[0]) / (x[1] - x[0])
             return affine(slope, y[0] - slope * x[0])
-        if tag == "NaturalCubicSpline" and x.size < 3:
-            raise doc.error(el, "NaturalCubicSpline needs at least 3 points")
         builder = {"SimmSpline": simm_spline, "NaturalCubicSpline": natural_cubic_spline,
                    "PiecewiseLinearFunction": piecewise_linear}[tag]
         return Function(tag, builder(x, y))

@@ -176,8 +176,6 @@ def build_body(doc: OsimXml, joint, parent: Frame, child: Frame, coordinates: di
         independent, value = _classify(coordinates, name, func)
         label = el.get("name") if el is not joint else f"{kind}{len(axes) + 1}"
         axes.append(_Axis(kind, axis, value, independent, label))
-        if independent is not None and value.linear is None and coordinates[independent].locked:
-            raise doc.error(el, "internal: locked independent")
     joint_name = joint.get("name")
     slides, hinges = [], []
     zero = np.array(0.0)
@@ -196,16 +194,15 @@ def build_body(doc: OsimXml, joint, parent: Frame, child: Frame, coordinates: di
     for ax, at_ref, _ in rotations:
         R_ref = R_ref @ rotation(ax.axis, at_ref)
     R_BC, p_BC = child.R, child.p
-    mj_joints = [_mj_joint(doc, joint, ax, R_BC @ R_ref.T @ ax.axis, np.zeros(3), coordinates, primaries,
-                           couplings, joint_name) for ax in slides]
+    mj_joints = [_mj_joint(ax, R_BC @ R_ref.T @ ax.axis, np.zeros(3), coordinates, primaries, couplings, joint_name)
+                 for ax in slides]
     for j, (ax, at_ref, moving) in enumerate(rotations):
         if not moving:
             continue
         after = np.eye(3)
         for later, later_ref, _ in rotations[j + 1:]:
             after = after @ rotation(later.axis, later_ref)
-        mj_joints.append(_mj_joint(doc, joint, ax, R_BC @ after.T @ ax.axis, p_BC, coordinates, primaries,
-                                   couplings, joint_name))
+        mj_joints.append(_mj_joint(ax, R_BC @ after.T @ ax.axis, p_BC, coordinates, primaries, couplings, joint_name))
     # B0 = X_PF T(p0) R_ref X_BC^-1
     R_PB = parent.R @ R_ref @ R_BC.T
     p_PB = parent.p + parent.R @ p0 - R_PB @ p_BC
@@ -216,8 +213,9 @@ def _is_constant(value: Function) -> bool:
     return value.linear is not None and value.linear[0] == 0.0
 
 
-def _mj_joint(doc, joint, ax: _Axis, axis_B: np.ndarray, pos_B: np.ndarray, coordinates, primaries, couplings,
+def _mj_joint(ax: _Axis, axis_B: np.ndarray, pos_B: np.ndarray, coordinates, primaries, couplings,
               joint_name) -> MjJoint:
+    """The coordinate's own joint (first axis that is ±coordinate + constant) or a coupled dependent joint."""
     kind = "hinge" if ax.kind == "rot" else "slide"
     coord = coordinates[ax.independent]
     slope = ax.value.linear[0] if ax.value.linear is not None else None
