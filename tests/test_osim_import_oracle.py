@@ -125,12 +125,31 @@ def test_model_layer_inverse_dynamics_matches_opensim(case):
     except (ImportError, AttributeError) as exc:  # model layer not there yet
         pytest.skip(f"collocate.load_model unavailable: {exc}")
     name, report, kin, oracle, qd, qdd = case
-    _known_gait2392_fit_limit(name)
     names = list(model.coordinate_names)
     assert names == report.coordinates
+    _known_gait2392_fit_limit(name)
     q = np.array([[kin["q"][n][k] for n in names] for k in range(FRAMES)])
     tau = model.inverse_dynamics(q, np.array([qd[n] for n in names]).T, np.array([qdd[n] for n in names]).T)
     theirs = np.array([[oracle["tau"][k][n] for n in names] for k in range(FRAMES)])
     compared = ~np.isnan(theirs)  # RCNL's knee_frontal is not in its ID oracle model
     diff = np.abs(tau - theirs)[compared]
     assert np.all(diff <= np.maximum(0.5, 0.01 * np.abs(theirs[compared]))), f"{name}: max {diff.max():.3g}"
+
+
+@requires_opensim
+def test_gait2392_inverse_dynamics_without_knee_speed_terms(shared_data):
+    """gait2392 at rest plus random accelerations (no velocity terms, where the quartic's second-derivative
+    error acts): within 0.5 N·m of OpenSim."""
+    model_rel, ik_rel = DATASETS["gait2392"]
+    report = import_osim(shared_data / model_rel, lock=())
+    degrees, ik = read_ik(shared_data / ik_rel, FRAMES)
+    rng = np.random.default_rng(5)
+    qd = {n: np.zeros(FRAMES) for n in report.coordinates}
+    qdd = {n: rng.normal(0, 2.0 if n.startswith("pelvis_t") else 10.0, FRAMES) for n in report.coordinates}
+    oracle = _oracle(shared_data / model_rel, degrees, ik, qd, qdd)
+    ev = MjEvaluator(report.mjcf)
+    for k in range(FRAMES):
+        tau = ev.inverse_dynamics(_frame(oracle["q"], k), _frame(qd, k), _frame(qdd, k))
+        for n in report.coordinates:
+            theirs = oracle["tau"][k][n]
+            assert abs(tau[n] - theirs) <= max(0.5, 0.01 * abs(theirs)), (k, n, tau[n], theirs)
