@@ -17,6 +17,7 @@ from .errors import CollocateError
 COMMANDS = {
     "model-info": "model_info",
     "trial-info": "trial_info",
+    "schema": "schema",
     "import-osim": "import_osim",
 }
 

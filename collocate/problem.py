@@ -7,7 +7,10 @@ Coordinate groups name OpenSim coordinates of the model after the affected side 
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+import hashlib
+import json
+import os
+from dataclasses import asdict, dataclass, field
 
 TRANSCRIPTIONS = ("trapezoidal", "hermite-simpson")
 SIDES = ("right", "left")
@@ -80,11 +83,53 @@ class Problem:
     bounds: tuple[Bound, ...] = ()
     default_bound_around_data: float | None = None  # ± (rad / m) around the data for unbounded coordinates
     zero_initial_excitations: tuple[str, ...] = ()  # actuators whose initial-guess excitation is 0
+    initial_states: str = "data"  # "data": q from IK, q̇ from a smooth fit
+    initial_excitations: str = "inverse_dynamics"  # "inverse_dynamics": ID torque / optimal force; or "zero"
+    # ± (rad for hinges, m for slides) around the data for coordinates without a relative bound of their own;
+    # problem_file.resolve() turns it into explicit relative entries of ``bounds``
+    around_data_default: tuple[float, float] | None = None
+    resolved: bool = False  # True once coordinate/actuator patterns are expanded against a model
     import_options: dict = field(default_factory=dict)  # for an .osim model: add_knee_dofs, contact, lock
     solver: dict = field(default_factory=dict)  # Ipopt options (tol, max_iter, linear_solver, ...)
     source: str | None = None  # the problem file
     name: str = "problem"
+    # dotted field path of the problem file ("goals.tracking[1].weight") -> line (int) or "--set FIELD" (str)
+    locations: dict = field(default_factory=dict, compare=False, repr=False)
 
     @property
     def unaffected_side(self) -> str:
         return "left" if self.affected_side == "right" else "right"
+
+
+PATH_FIELDS = ("model", "ik", "grf")
+
+
+def _shareable_path(path: str, base: str | None) -> str:
+    """``path`` relative to ``base`` (the problem file's folder), with ``/``; a bare name without a base."""
+    if base is None:
+        return os.path.basename(path) if os.path.isabs(path) else path
+    try:
+        return os.path.relpath(path, base).replace(os.sep, "/")
+    except ValueError:  # another drive on Windows
+        return os.path.basename(path)
+
+
+def problem_to_dict(problem: Problem) -> dict:
+    """The problem as JSON-ready data for outputs: paths relative to the problem file (never machine-absolute),
+    ``problem_file`` = the file's name, no ``locations``."""
+    data = asdict(problem)
+    data.pop("locations")
+    source = data.pop("source")
+    base = os.path.dirname(source) if source else None
+    for key in PATH_FIELDS:
+        data[key] = _shareable_path(data[key], base)
+    data["problem_file"] = os.path.basename(source) if source else None
+    return json.loads(json.dumps(data, allow_nan=False))
+
+
+def problem_hash(problem: Problem) -> str:
+    """sha256 (hex) of the canonical JSON of :func:`problem_to_dict` without the problem file's name."""
+    data = problem_to_dict(problem)
+    data.pop("problem_file")
+    text = json.dumps(data, sort_keys=True, separators=(",", ":"), ensure_ascii=True, allow_nan=False)
+    return hashlib.sha256(text.encode("utf-8")).hexdigest()

@@ -1,0 +1,18 @@
+"""`collocate schema`: print the JSON Schema (draft 2020-12) of problem files, for editors and other tools."""
+
+from __future__ import annotations
+
+import json
+
+HELP = "Print the JSON Schema of problem files (YAML), for editors and validators."
+
+
+def add_arguments(parser) -> None:
+    parser.add_argument("--indent", type=int, default=2, help="JSON indentation (default 2; 0: one line)")
+
+
+def run(args) -> int:
+    from ..problem_schema import SCHEMA
+
+    print(json.dumps(SCHEMA, indent=args.indent or None, ensure_ascii=False))
+    return 0

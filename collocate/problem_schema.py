@@ -1,0 +1,163 @@
+"""The JSON Schema (draft 2020-12) of problem files: the one place that lists every key, its type, units and default.
+
+:func:`collocate.problem_file.load_problem` validates against it and fills its ``default`` values;
+``collocate schema`` prints it for editors (e.g. the YAML language server's ``# yaml-language-server: $schema=``).
+Field names carry their units (``_s``, ``_kg``, ``_m``, ``_deg``, ``_hz``, ``_n``); ``lower``/``upper`` without a
+suffix are in model units (rad for hinges, m for slides). See ``docs/problem-files.md``.
+"""
+
+from __future__ import annotations
+
+SIDE_SUFFIXES = {"right": "r", "left": "l"}
+PLACEHOLDERS = ("{affected}", "{unaffected}")
+
+_PATTERN_DOC = ("a coordinate name, a glob pattern (*, ?, [...]) or a group (pelvis, trunk, leg_r, leg_l); "
+                "{affected} and {unaffected} become the OpenSim side suffix r or l")
+_ACTUATOR_DOC = ("an actuator name or glob pattern (*, ?, [...]); {affected} and {unaffected} become the "
+                 "OpenSim side suffix r or l")
+
+
+def _obj(description: str, properties: dict, required=(), **extra) -> dict:
+    schema = {"type": "object", "description": description, "properties": properties,
+              "additionalProperties": False}
+    if required:
+        schema["required"] = list(required)
+    schema.update(extra)
+    return schema
+
+
+def _num(description: str, **extra) -> dict:
+    return {"type": "number", "description": description, **extra}
+
+
+def _str(description: str, **extra) -> dict:
+    return {"type": "string", "description": description, **extra}
+
+
+def _patterns(description: str, item_doc: str = _PATTERN_DOC) -> dict:
+    return {"type": "array", "description": description, "minItems": 1, "items": _str(item_doc, minLength=1)}
+
+
+_MODEL_MAP = _obj("the model with options for importing an OpenSim .osim file", {
+    "path": _str("MJCF (.xml) or OpenSim (.osim) file, relative to the problem file"),
+    "add_knee_dofs": {"type": "boolean", "description": ".osim only: add knee_adduction/knee_rotation hinges at "
+                      "the knee centre (default false)"},
+    "contact": {"enum": ["falisse2019", "model"], "description": ".osim only: contact spheres, Falisse 2019 set A "
+                "scaled to the foot, or the model's ContactGeometrySet (default falisse2019)"},
+    "lock": {"type": "array", "items": {"type": "string"}, "description": ".osim only: coordinates fixed at their "
+             "default value (default: the model's locked ones plus arms, wrists and mtp; [] locks nothing)"},
+}, required=["path"])
+
+_BOUND = _obj("bounds of one coordinate pattern: give lower or lower_deg, and upper or upper_deg", {
+    "lower": _num("lower bound in model units (rad for hinges, m for slides)"),
+    "upper": _num("upper bound in model units (rad for hinges, m for slides)"),
+    "lower_deg": _num("lower bound in degrees (hinges only)"),
+    "upper_deg": _num("upper bound in degrees (hinges only)"),
+})
+
+_TRACKING_GROUP = _obj("track the data of some coordinates: weight·(q_exp − q)² + weight·velocity_factor·(q̇_exp − q̇)²", {
+    "name": _str("group name used in reports (default group_<index>)"),
+    "coordinates": _patterns("the tracked coordinates; groups must not overlap"),
+    "weight": _num("weight of the squared coordinate error (rad² or m², integrated over the window in s)",
+                   minimum=0),
+    "velocity_factor": _num("velocity weight = weight × velocity_factor (paper 004: 1/5)", minimum=0,
+                            default=0.2),
+}, required=["coordinates", "weight"])
+
+SCHEMA: dict = {
+    "$schema": "https://json-schema.org/draft/2020-12/schema",
+    "$id": "https://collocate.invalid/schema/problem.json",
+    "title": "collocate problem file",
+    "description": "A direct-collocation tracking problem (see docs/problem-files.md). Paths are relative to the "
+                   "problem file; angles are in degrees where the key ends in _deg, otherwise rad; lengths m; "
+                   "times s.",
+    "type": "object",
+    "additionalProperties": False,
+    "required": ["model", "participant", "trial"],
+    "properties": {
+        "name": _str("problem name used in outputs (default: the file name without .yaml)"),
+        "description": _str("free text"),
+        "model": {"description": "MJCF (.xml) or OpenSim (.osim, imported on the fly) file relative to the problem "
+                  "file, or a map with path and import options",
+                  "anyOf": [_str("MJCF (.xml) or OpenSim (.osim) file, relative to the problem file"), _MODEL_MAP]},
+        "participant": _obj("the participant", {
+            "mass_kg": _num("body mass in kg", exclusiveMinimum=0),
+            "height_m": _num("body height in m", exclusiveMinimum=0),
+            "affected_side": {"enum": ["right", "left"], "description": "the knee-OA affected leg"},
+        }, required=["mass_kg", "height_m", "affected_side"]),
+        "trial": _obj("the experimental trial", {
+            "ik": _str("inverse-kinematics coordinates (.mot/.sto), relative to the problem file"),
+            "grf": _str("ground reactions (.mot/.sto or .c3d), relative to the problem file"),
+            "mapping": {"description": "force channel → foot, as \"1=right,2=left\" or a map {1: right, 2: left} "
+                        "(default: from channel names, else inferred from the centre of pressure)",
+                        "anyOf": [_str("CHANNEL=FOOT pairs separated by commas, e.g. 1=right,2=left"),
+                                  {"type": "object", "description": "channel → foot",
+                                   "additionalProperties": {"enum": ["right", "left", "r", "l"]}}]},
+            "filter": _obj("low-pass Butterworth filter of the IK coordinates (zero lag)", {
+                "cutoff_hz": {"type": ["number", "null"], "exclusiveMinimum": 0, "default": 6.0,
+                              "description": "cut-off frequency in Hz; null: no filtering"},
+                "order": {"type": "integer", "minimum": 1, "default": 4, "description": "filter order"},
+            }, default={}),
+            "event_threshold_n": _num("vertical ground reaction threshold in N for heel strike / toe-off",
+                                      exclusiveMinimum=0, default=20.0),
+        }, required=["ik", "grf"]),
+        "window": _obj("the time window: a stance of the affected leg (default) or explicit start_s and end_s", {
+            "stance": {"type": "integer", "minimum": 0, "default": 0,
+                       "description": "which complete stance of the affected leg (0 = first)"},
+            "before_s": _num("window start before heel strike, in s", minimum=0, default=0.050),
+            "after_s": _num("window end after toe-off, in s", minimum=0, default=0.040),
+            "start_s": _num("explicit window start in s of the data's time base (with end_s)"),
+            "end_s": _num("explicit window end in s of the data's time base (with start_s)"),
+        }, default={}, dependentRequired={"start_s": ["end_s"], "end_s": ["start_s"]}),
+        "mesh": _obj("the collocation mesh", {
+            "interval_s": _num("mesh interval in s; not finer than the IK sampling interval", exclusiveMinimum=0,
+                               default=0.01),
+        }, default={}),
+        "transcription": {"enum": ["trapezoidal", "hermite-simpson"], "default": "trapezoidal",
+                          "description": "collocation scheme"},
+        "goals": _obj("the cost terms, integrated over the window", {
+            "tracking": {"type": "array", "items": _TRACKING_GROUP, "default": [],
+                         "description": "coordinate-tracking groups"},
+            "effort": _obj("weight·factor_a·e_a² for every actuator a (excitation e in [−1, 1])", {
+                "weight": _num("effort weight for every actuator", minimum=0, default=10.0),
+                "factors": {"type": "object", "default": {},
+                            "description": "actuator pattern → factor multiplying the weight (default 1); "
+                                           "\"kfm_rule\" = (100 N·m / peak external knee flexion moment in N·m)²",
+                            "propertyNames": {"minLength": 1},
+                            "additionalProperties": {"anyOf": [_num("factor", minimum=0),
+                                                               {"const": "kfm_rule", "description":
+                                                                "(100 N·m / peak KFM in N·m)², paper 004"}]}},
+            }, default={}),
+        }, default={}),
+        "bounds": _obj("coordinate bounds, in addition to the model's ranges", {
+            "absolute": {"type": "object", "default": {}, "additionalProperties": _BOUND,
+                         "description": "coordinate pattern → lower ≤ q ≤ upper (inside the coordinate's range)"},
+            "relative_to_data": {"type": "object", "default": {}, "additionalProperties": _BOUND,
+                                 "description": "coordinate pattern → lower ≤ q − q_data(t) ≤ upper"},
+            "around_data_default": _obj("± around the data for every coordinate not bounded above", {
+                "rotations_deg": _num("± in degrees for hinges", minimum=0),
+                "translations_m": _num("± in m for slides", minimum=0),
+            }, required=["rotations_deg", "translations_m"]),
+        }, default={}),
+        "initial_guess": _obj("the initial guess", {
+            "states": {"enum": ["data"], "default": "data",
+                       "description": "data: q from IK, q̇ from a smooth fit"},
+            "excitations": {"enum": ["inverse_dynamics", "zero"], "default": "inverse_dynamics",
+                            "description": "inverse_dynamics: ID torque / optimal force; zero: all zero"},
+            "zero_excitations": {"type": "array", "default": [], "items": _str(_ACTUATOR_DOC, minLength=1),
+                                 "description": "actuators whose initial excitation is zero"},
+        }, default={}),
+        "solver": _obj("Ipopt settings", {
+            "tolerance": _num("Ipopt tol (scaled NLP error)", exclusiveMinimum=0, default=1e-4),
+            "constraint_tolerance": _num("Ipopt constr_viol_tol (absolute constraint violation)",
+                                         exclusiveMinimum=0, default=1e-4),
+            "max_iterations": {"type": "integer", "minimum": 1, "default": 3000,
+                               "description": "Ipopt max_iter"},
+            "ipopt": {"type": "object", "default": {}, "description": "further Ipopt options by their Ipopt name",
+                      "additionalProperties": {"type": ["string", "number", "boolean"]}},
+        }, default={}),
+    },
+}
+
+#: Ipopt option names set by the solver section's own keys (they may not be repeated under solver.ipopt)
+SOLVER_KEYS = {"tolerance": "tol", "constraint_tolerance": "constr_viol_tol", "max_iterations": "max_iter"}
