@@ -86,9 +86,10 @@ class Actuator:
 class Model:
     """Immutable description of a compiled MJCF model. Build with :func:`load_model`."""
 
-    def __init__(self, mjmodel: mujoco.MjModel, source: str | os.PathLike | None = None):
+    def __init__(self, mjmodel: mujoco.MjModel, source: str | os.PathLike | None = None, xml: str | None = None):
         self._mj = mjmodel
         self.source = None if source is None else os.fspath(source)
+        self.xml = xml  # the MJCF text when the model was loaded from a string
         self.joints = _scalar_joints(mjmodel, self.source)
         self.couplings = _couplings(mjmodel, self.joints, self.source)
         dependent = {c.dependent for c in self.couplings}
@@ -108,6 +109,12 @@ class Model:
     def mjmodel(self) -> mujoco.MjModel:
         """The compiled MuJoCo model (treat as read-only)."""
         return self._mj
+
+    def compile_fresh(self) -> mujoco.MjModel:
+        """A new, independent compile of the same MJCF (e.g. for an oracle whose options may be changed)."""
+        if self.xml is not None:
+            return mujoco.MjModel.from_xml_string(self.xml)
+        return mujoco.MjModel.from_xml_path(self.source)
 
     @property
     def coordinate_names(self) -> tuple[str, ...]:
@@ -252,6 +259,13 @@ class Model:
         return ca.Function("dynamics_residual", [q, qd, qdd], [self.project(q, tau)], ["q", "qd", "qdd"], ["tau"])
 
     @functools.cached_property
+    def expansion_function(self) -> ca.Function:
+        """MuJoCo's full (qpos, qvel, qacc) from independent (q, q̇, q̈): dependent joints by their couplings."""
+        q, qd, qdd = self._symbols()
+        qpos, qvel, qacc = self.expand(q, qd, qdd)
+        return ca.Function("expand", [q, qd, qdd], [qpos, qvel, qacc], ["q", "qd", "qdd"], ["qpos", "qvel", "qacc"])
+
+    @functools.cached_property
     def contact_function(self) -> ca.Function:
         """Per-sphere forces on the feet (3 x nsphere, N) and application points (3 x nsphere, m), ground frame."""
         q, qd, _ = self._symbols()
@@ -347,7 +361,7 @@ def load_model(source: str | os.PathLike) -> Model:
     except ValueError as exc:  # MuJoCo reports compile errors as ValueError with element and line
         message = " ".join(str(exc).split())
         raise ModelError(f"MJCF does not compile: {message}", path) from None
-    return Model(mj, path)
+    return Model(mj, path, text if path is None else None)
 
 
 # ---- readers of the compiled arrays --------------------------------------------------------------------
