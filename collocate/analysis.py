@@ -8,8 +8,9 @@ Motion and never ask where it came from.
 
 Landmarks (body origins of the gait2392 frames, docs/mjcf-conventions.md): ankle joint centre = ``talus_<s>``
 origin; knee joint centre = the ``knee_angle_<s>`` joint anchor (the ``tibia_<s>`` origin in gait2392 / gait3d);
-foot long axis = ``calcn_<s>`` origin → ``toes_<s>`` origin. Direction of progression = horizontal displacement
-of the ``pelvis`` origin over the motion. Side sign ``s`` = +1 right, −1 left (lateral = s·(progression × up)).
+foot long axis = ``calcn_<s>`` origin → ``toes_<s>`` origin. Direction of progression = horizontal velocity of
+the ``pelvis`` origin over the motion relative to the walking surface (a treadmill belt is detected when the
+pelvis stays put: :func:`belt_velocity`). Side sign ``s`` = +1 right, −1 left (lateral = s·(progression × up)).
 """
 
 from __future__ import annotations
@@ -39,7 +40,8 @@ class Motion:
     ``time`` (N,) s; ``coordinate_names`` (n,); ``q`` (N, n) rad / m; ``feet``: ``"right"``/``"left"`` →
     :class:`~collocate.data.FootReaction` (force N, CoP m nan unloaded, free moment N·m) on ``time``;
     ``side``: the affected leg. ``qdot`` (per s) and ``qddot`` (per s²) are optional: when missing they come
-    from a quintic interpolating spline of ``q`` (resp. ``qdot``).
+    from a quintic interpolating spline of ``q`` (resp. ``qdot``). ``belt_velocity`` (3,) m/s, ground frame:
+    the velocity of the walking surface (a treadmill belt); None = detect it (:func:`belt_velocity`).
     """
 
     time: np.ndarray
@@ -49,6 +51,7 @@ class Motion:
     side: str
     qdot: np.ndarray | None = None
     qddot: np.ndarray | None = None
+    belt_velocity: np.ndarray | None = None
     notes: list = field(default_factory=list)
 
     def __post_init__(self):
@@ -88,12 +91,13 @@ class Motion:
         return self.feet[foot]
 
 
-def motion_from_trial(trial, times, side: str, names=None) -> Motion:
+def motion_from_trial(trial, times, side: str, names=None, belt_velocity=None) -> Motion:
     """A :class:`Motion` of a :class:`~collocate.data.Trial` on ``times`` (s): filtered-spline kinematics
     (``Trial.kinematics``) and linearly resampled ground reactions of both feet."""
     kin = trial.kinematics(times, names)
     feet = {f: trial.ground_reaction(f, times) for f in FEET if f in trial.feet}
-    return Motion(np.asarray(times, float), tuple(kin.names), kin.q, feet, side, kin.qdot, kin.qddot)
+    return Motion(np.asarray(times, float), tuple(kin.names), kin.q, feet, side, kin.qdot, kin.qddot,
+                  None if belt_velocity is None else np.asarray(belt_velocity, float))
 
 
 def motion_from_states(model: Model, time, q, qdot, side: str, qddot=None) -> Motion:
@@ -163,17 +167,40 @@ def ankle_centre(model: Model, q, side: str) -> np.ndarray:
     return body_points(model, q, f"talus_{SUFFIX[side]}")
 
 
-def progression_direction(model: Model, motion: Motion) -> np.ndarray:
-    """Unit horizontal direction of progression (3,), ground frame: the pelvis origin's displacement from the
-    first to the last sample, projected on the ground plane (y = 0)."""
+TREADMILL_SPEED = 0.2  # m/s: a pelvis slower than this over the motion walks on a treadmill
+BELT_STANCE = (0.2, 0.6)  # fractions of the stance over which the stance ankle's velocity gives the belt's
+
+
+def _pelvis_velocity(model: Model, motion: Motion) -> np.ndarray:
+    """Mean horizontal velocity (3,) m/s of the pelvis origin over the motion."""
     ends = np.asarray(motion.q, float)[[0, -1]][:, motion.columns(model)]
     pelvis = body_points(model, ends, "pelvis")
-    step = _horizontal(pelvis[1] - pelvis[0])
-    length = np.linalg.norm(step)
-    if length < 1e-3:
-        raise DataError(f"the pelvis moves {length * 1000:.2g} mm horizontally over the motion: no direction of "
+    return _horizontal(pelvis[1] - pelvis[0]) / (motion.time[-1] - motion.time[0])
+
+
+def belt_velocity(model: Model, motion: Motion, threshold_n: float = DEFAULT_THRESHOLD_N) -> np.ndarray:
+    """Velocity (3,) m/s, ground frame, of the surface under the feet. ``motion.belt_velocity`` when given;
+    zero when the pelvis progresses (mean horizontal speed ≥ 0.2 m/s: overground); otherwise a treadmill, whose
+    belt velocity is the mean horizontal velocity of the affected ankle centre over 20–60 % of its stance."""
+    if motion.belt_velocity is not None:
+        return np.asarray(motion.belt_velocity, float)
+    if np.linalg.norm(_pelvis_velocity(model, motion)) >= TREADMILL_SPEED:
+        return np.zeros(3)
+    hs, to = stance(motion, motion.side, threshold_n)
+    t0, t1 = (hs + f * (to - hs) for f in BELT_STANCE)
+    ankle = ankle_centre(model, np.stack([motion.model_q_at(model, t) for t in (t0, t1)]), motion.side)
+    return _horizontal(ankle[1] - ankle[0]) / (t1 - t0)
+
+
+def progression_direction(model: Model, motion: Motion) -> np.ndarray:
+    """Unit horizontal direction of progression (3,), ground frame: the pelvis origin's mean velocity relative
+    to the walking surface (pelvis velocity − :func:`belt_velocity`), projected on the ground plane."""
+    relative = _pelvis_velocity(model, motion) - _horizontal(belt_velocity(model, motion))
+    speed = np.linalg.norm(relative)
+    if speed < TREADMILL_SPEED / 10:
+        raise DataError(f"the pelvis moves {speed:.2g} m/s relative to the walking surface: no direction of "
                         "progression")
-    return step / length
+    return relative / speed
 
 
 def _horizontal(v: np.ndarray) -> np.ndarray:
@@ -250,7 +277,8 @@ def external_knee_moments(model: Model, motion: Motion, side: str) -> dict:
     s = SUFFIX[side]
     if f"knee_adduction_{s}" in model.coordinate_names:
         return external_knee_moments_from_forces(model, tau, side)
-    kfm = -coordinate_sign(model, f"knee_angle_{s}", side, "flexion") * tau[:, model.coordinate_index(f"knee_angle_{s}")]
+    flexion = coordinate_sign(model, f"knee_angle_{s}", side, "flexion")
+    kfm = -flexion * tau[:, model.coordinate_index(f"knee_angle_{s}")]
     return {"kam": grf_knee_adduction_moment(model, motion, side), "kfm": kfm}
 
 
@@ -313,8 +341,8 @@ def critical_coordinates(names, q_pre, q_post, rotational=None, ddof: int = 0) -
 
     ``q_pre``, ``q_post``: (N, n) on the same normalised time grid, rad for rotations. Only rotational
     coordinates take part (``rotational``: (n,) booleans; default: names not ``*_tx/ty/tz``). Δᵢ = mean over time
-    of (q_post − q_pre) in degrees; i is critical when |Δᵢ| > |mean_j Δⱼ| + SD_j(Δⱼ). SD with ``ddof`` = 0 (the
-    population SD: the Δⱼ are the whole set of the model's rotational coordinates, not a sample of a larger set).
+    of (q_post − q_pre) in degrees; i is critical when |Δᵢ| > |mean_j Δⱼ| + SD_j(Δⱼ). SD with ``ddof`` = 0
+    (the population SD: the Δⱼ are the whole set of the model's rotational coordinates, not a sample of a larger set).
 
     Returns ``{"delta_deg": {name: Δ}, "threshold_deg": float, "critical": [names, in input order]}``.
     """
@@ -344,7 +372,8 @@ def consistent_critical_coordinates(critical_sets, threshold: float = 0.8) -> li
 def step_parameters(model: Model, motion: Motion, side: str, threshold_n: float = DEFAULT_THRESHOLD_N) -> dict:
     """Step from the first heel strike of ``side`` (affected) to the next heel strike of the other leg.
 
-    Ankle joint centres (talus origins) each at its own heel strike, ground frame; d = direction of progression,
+    Ankle joint centres (talus origins) each at its own heel strike, in the frame of the walking surface (ground
+    frame overground; moved by −v_belt·t on a treadmill, :func:`belt_velocity`); d = direction of progression,
     m = d × up (pointing right of travel). Returns ``step_length_m`` = (p_other − p_side)·d,
     ``step_width_m`` = (p_right − p_left)·m (positive when the right foot lies right of the left; negative for a
     cross-over), ``step_time_s`` = t_other − t_side.
@@ -356,8 +385,9 @@ def step_parameters(model: Model, motion: Motion, side: str, threshold_n: float 
     if not later.size:
         raise DataError(f"no {other} heel strike after the {side} heel strike at {t_side:g} s")
     t_other = float(later[0])
-    p_side = ankle_centre(model, motion.model_q_at(model, t_side), side)[0]
-    p_other = ankle_centre(model, motion.model_q_at(model, t_other), other)[0]
+    belt = belt_velocity(model, motion, threshold_n)  # footfalls in the surface's frame: p − v_belt·t
+    p_side = ankle_centre(model, motion.model_q_at(model, t_side), side)[0] - belt * t_side
+    p_other = ankle_centre(model, motion.model_q_at(model, t_other), other)[0] - belt * t_other
     d = progression_direction(model, motion)
     right_minus_left = (p_side - p_other) * side_sign(side)
     return {"step_length_m": float((p_other - p_side) @ d), "step_width_m": float(right_minus_left @ np.cross(d, UP)),
@@ -416,11 +446,11 @@ def knee_moment_summary(model: Model, motion: Motion, side: str, mass_kg: float,
     hs, to = stance(motion, side)
     out = {}
     for key, curve in moments.items():
-        first, second = peaks(motion.time, curve, hs, to)
-        out[key] = {"first_peak_nm": first, "second_peak_nm": second,
-                    **{f"{p}_peak_pct_bw_ht": float(percent_bw_ht(v, mass_kg, height_m)) for p, v in
-                       (("first", first), ("second", second))},
-                    **{f"{p}_peak_nm_per_kg": float(per_kg(v, mass_kg)) for p, v in (("first", first), ("second", second))}}
+        values = dict(zip(("first", "second"), peaks(motion.time, curve, hs, to)))
+        out[key] = {}
+        for unit, scale in (("nm", 1.0), ("pct_bw_ht", percent_bw_ht(1.0, mass_kg, height_m)),
+                            ("nm_per_kg", per_kg(1.0, mass_kg))):
+            out[key].update({f"{p}_peak_{unit}": float(v * scale) for p, v in values.items()})
     return out
 
 
@@ -448,11 +478,10 @@ def summarize(model: Model, motion_pre: Motion, motion_post: Motion, side: str, 
     out = {"side": side, "mass_kg": mass_kg, "height_m": height_m}
     for key in ("kam", "kfm"):
         pre, post = moments["pre"][key], moments["post"][key]
-        section = _pre_post_change(pre, post)
-        section["change_percent"] = {p: peak_changes((pre["first_peak_nm"], pre["second_peak_nm"]),
-                                                     (post["first_peak_nm"], post["second_peak_nm"]))[p]["change_percent"]
-                                     for p in ("first", "second")}
-        out[key] = section
+        pair = lambda d: (d["first_peak_nm"], d["second_peak_nm"])  # noqa: E731
+        changes = peak_changes(pair(pre), pair(post))
+        out[key] = {**_pre_post_change(pre, post),
+                    "change_percent": {p: changes[p]["change_percent"] for p in ("first", "second")}}
     rotational = [c.kind == "hinge" for c in model.coordinates]
     out["critical_coordinates"] = critical_coordinates(model.coordinate_names, _normalised_q(model, motion_pre),
                                                        _normalised_q(model, motion_post), rotational)

@@ -195,7 +195,7 @@ def test_critical_coordinates_worked_by_hand():
     assert out["threshold_deg"] == pytest.approx(1 + math.sqrt(8))
     assert out["critical"] == ["hip_flexion_r", "subtalar_angle_r"]
     assert set(out["delta_deg"]) == set(names[:5])
-    assert out["delta_deg"]["ankle_angle_r"] == pytest.approx(2.0 + math.degrees(0.0), abs=1e-9)
+    assert out["delta_deg"]["ankle_angle_r"] == pytest.approx(2.0, abs=1e-9)
     assert A.critical_coordinates(names, q_pre, q_post, ddof=1)["critical"] == []
 
 
@@ -230,6 +230,20 @@ def test_step_width_is_positive_whichever_leg_is_affected(model):
     # left HS 0.1 s, right HS 0.6 s; width = right − left along right-of-travel = 2 × 0.0835 (no sway)
     assert out["step_width_m"] == pytest.approx(0.167, abs=1e-9)
     assert out["step_length_m"] == pytest.approx(0.6, abs=1e-9)
+
+
+def test_step_parameters_on_a_treadmill(model):
+    # The overground walk of the previous test seen from the subject: pelvis held in place (no sway), the belt
+    # moving at 1.2 m/s backwards along a 30° heading. In the belt's frame the right footfall (t = 0.1 s) has
+    # moved 1.2 × 0.5 = 0.6 m back by the left one (t = 0.6 s): step length 0.6 m, width 0.167 m, time 0.5 s.
+    d, _ = heading_axes(30.0)
+    q = walking_q(model, heading_deg=30.0, speed=0.0)
+    mo = motion(model, q, vertical_feet(model, q))
+    mo = A.Motion(mo.time, mo.coordinate_names, mo.q, mo.feet, "right", belt_velocity=-1.2 * d)
+    out = A.step_parameters(model, mo, "right")
+    assert out["step_length_m"] == pytest.approx(0.6, abs=1e-9)
+    assert out["step_width_m"] == pytest.approx(0.167, abs=1e-9)
+    np.testing.assert_allclose(A.progression_direction(model, mo), d, atol=1e-12)
 
 
 @pytest.mark.parametrize("side", ["right", "left"])
@@ -320,3 +334,37 @@ def test_summarize_and_participant_table(model):
     by = {r["metric"]: r for r in rows}
     assert by["step.pre.step_length_m"]["mean"] == pytest.approx(0.6) and by["step.pre.step_length_m"]["sd"] == 0.0
     assert by["consistent_critical_coordinates"]["names"] == ["hip_rotation_r"]
+
+
+# ---- figures --------------------------------------------------------------------------------------------
+PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
+
+
+@pytest.fixture(scope="module")
+def walk_summaries(model):
+    q = walking_q(model, 0.0)
+    pre = motion(model, q, vertical_feet(model, q))
+    out = []
+    for rotation in (-8.0, -10.0, -12.0):
+        q2 = walking_q(model, 0.0, hip_rotation_r=math.radians(rotation), sway_m=0.01)
+        out.append(A.summarize(model, pre, motion(model, q2, vertical_feet(model, q2)), "right", 1.75, 70.0))
+    return out
+
+
+def test_each_figure_is_a_png(walk_summaries, tmp_path):
+    from collocate import figures as F
+
+    percent = np.linspace(0, 100, 101)
+    hump = np.sin(np.pi * percent / 100) ** 2
+    kam = {"pre": [hump * a for a in (40, 45, 42)], "post": [hump * a for a in (5, 8, 6)]}
+    kfm = {"pre": [hump * a for a in (30, 35, 32)], "post": [hump * a for a in (28, 33, 30)]}
+    first = walk_summaries[0]["critical_coordinates"]
+    figs = {"moments": F.knee_moments_figure(percent, kam, kfm),
+            "coordinates": F.coordinate_changes_figure(first["delta_deg"], first["critical"], first["threshold_deg"]),
+            "steps": F.step_parameters_figure(walk_summaries),
+            "levers": F.lever_arms_figure(walk_summaries)}
+    for name, fig in figs.items():
+        png = F.to_png(fig)
+        assert png.startswith(PNG_SIGNATURE) and len(png) > 5000, name
+    F.save(F.lever_arms_figure(walk_summaries), tmp_path / "levers.png")
+    assert (tmp_path / "levers.png").read_bytes().startswith(PNG_SIGNATURE)
