@@ -26,7 +26,7 @@ def kernels(model):
     n = model.n
     x = ca.SX.sym("x", 3 * n)
     lam = ca.SX.sym("lam", n)
-    r = model.dynamics_residual_function(x[:n], x[n:2 * n], x[2 * n:])
+    r = model.dynamics_residual_function(x[:n], x[n:2 * n], x[2 * n:], ca.DM.zeros(3))
     jac = ca.jacobian(r, x)
     hess = ca.hessian(ca.dot(lam, r), x)[0]
     return {

@@ -100,15 +100,12 @@ def motion_from_trial(trial, times, side: str, names=None, belt_velocity=None) -
                   None if belt_velocity is None else np.asarray(belt_velocity, float))
 
 
-def motion_from_states(model: Model, time, q, qdot, side: str, qddot=None) -> Motion:
+def motion_from_states(model: Model, time, q, qdot, side: str, qddot=None, floor_velocity=None) -> Motion:
     """A :class:`Motion` of simulated states (model coordinate order, rad / m and per s) with the ground
     reactions of the model's contact spheres, summed per foot (bodies ``*_r`` / ``*_l``) and reduced to CoP on
-    the plane y = 0 plus free moment."""
+    the plane y = 0 plus free moment. ``floor_velocity``: treadmill belt velocity (m/s, ground frame)."""
     q, qdot = np.atleast_2d(np.asarray(q, float)), np.atleast_2d(np.asarray(qdot, float))
-    forces, points = model.contact_function.map(q.shape[0])(q.T, qdot.T)
-    ns = len(model.contact_spheres)
-    forces = np.array(forces).reshape(3, q.shape[0], ns).transpose(1, 2, 0)  # N × sphere × 3
-    points = np.array(points).reshape(3, q.shape[0], ns).transpose(1, 2, 0)
+    forces, points = model.sphere_loads(q, qdot, floor_velocity)  # N × sphere × 3
     feet = {}
     for foot in FEET:
         idx = [k for k, s in enumerate(model.contact_spheres) if s.body.endswith("_" + SUFFIX[foot])]
@@ -118,7 +115,8 @@ def motion_from_states(model: Model, time, q, qdot, side: str, qddot=None) -> Mo
             cop, free = cop_from_moment(force, moment, np.zeros(3))
             feet[foot] = FootReaction(foot, np.asarray(time, float), force, cop, free)
     return Motion(np.asarray(time, float), model.coordinate_names, q, feet, side, qdot,
-                  None if qddot is None else np.asarray(qddot, float))
+                  None if qddot is None else np.asarray(qddot, float),
+                  None if floor_velocity is None else np.asarray(floor_velocity, float))
 
 
 # ---- events, landmarks, directions ---------------------------------------------------------------------

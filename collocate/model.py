@@ -201,24 +201,20 @@ class Model:
         qpos, qvel, qacc = self.expand(q, qd, qdd)
         return dynamics.forward_pass(self._mj, qpos, qvel, qacc)
 
-    def contact_loads(self, tp: dynamics.TreePass):
-        """Per sphere: force on the foot (N) and point of application (m), world frame; from a velocity pass."""
+    def contact_loads(self, tp: dynamics.TreePass, floor_velocity=None):
+        """Per sphere: force on the foot (N) and point of application (m), world frame; from a velocity pass.
+
+        ``floor_velocity``: velocity of the floor surface (m/s, ground frame), e.g. a treadmill belt; None = at rest.
+        """
         plane_point, plane_normal = ca.DM(self.floor_point), ca.DM(self.floor_normal)
+        belt = None if floor_velocity is None else self.rotate_to_world(floor_velocity)
         loads = []
         for s in self.contact_spheres:
             b = self.body_id(s.body)
             centre = dynamics.point_position(tp, b, np.asarray(s.position))
             loads.append(sphere_contact(s, centre, lambda x, b=b: dynamics.point_velocity(tp, b, x),
-                                        plane_point, plane_normal))
+                                        plane_point, plane_normal, belt))
         return loads
-
-    def _external_from_contact(self, tp):
-        external = {}
-        for s, (force, point) in zip(self.contact_spheres, self.contact_loads(tp)):
-            b = self.body_id(s.body)
-            n, f = external.get(b, (0, 0))
-            external[b] = (n + ca.cross(point, force), f + force)
-        return external
 
     def _external_from_ground_wrenches(self, wrench):
         """Body wrenches given as a 6 x nbody matrix (moment about the ground origin N·m, force N; ground frame)."""
@@ -251,12 +247,50 @@ class Model:
 
     @functools.cached_property
     def dynamics_residual_function(self) -> ca.Function:
-        """τ(q, q̇, q̈) with the foot–ground contact forces applied: what actuators must supply (N·m or N)."""
-        q, qd, qdd = self._symbols()
+        """τ(q, q̇, q̈, v_floor) with the foot–ground contact forces applied: what actuators must supply (N·m / N).
+
+        ``v_floor`` (3,): velocity of the floor surface (m/s, ground frame; a treadmill belt, else zeros).
+        """
+        q, qd, qdd, v_floor = self._symbols_with_floor()
+        tau, _ = self._residual_and_foot_forces(q, qd, qdd, v_floor)
+        return ca.Function("dynamics_residual", [q, qd, qdd, v_floor], [tau], ["q", "qd", "qdd", "v_floor"],
+                           ["tau"])
+
+    @functools.cached_property
+    def residual_and_foot_forces_function(self) -> ca.Function:
+        """As :attr:`dynamics_residual_function`, plus each foot's total contact force (3 x nfeet, N, ground frame),
+        feet in the order of :attr:`feet`."""
+        q, qd, qdd, v_floor = self._symbols_with_floor()
+        tau, feet = self._residual_and_foot_forces(q, qd, qdd, v_floor)
+        return ca.Function("residual_and_foot_forces", [q, qd, qdd, v_floor], [tau, feet],
+                           ["q", "qd", "qdd", "v_floor"], ["tau", "foot_force"])
+
+    def _symbols_with_floor(self):
+        return (*self._symbols(), ca.SX.sym("v_floor", 3))
+
+    @property
+    def feet(self) -> tuple[str, ...]:
+        """The feet with contact spheres, 'right' then 'left'."""
+        return tuple(side for side, s in (("right", "_r"), ("left", "_l"))
+                     if any(c.body.endswith(s) for c in self.contact_spheres))
+
+    def _residual_and_foot_forces(self, q, qd, qdd, v_floor):
         qpos, qvel, qacc = self.expand(q, qd, qdd)
         tp = dynamics.forward_pass(self._mj, qpos, qvel, qacc)
-        tau = dynamics.inverse_dynamics(self._mj, qpos, qvel, qacc, self._external_from_contact(tp))
-        return ca.Function("dynamics_residual", [q, qd, qdd], [self.project(q, tau)], ["q", "qd", "qdd"], ["tau"])
+        loads = self.contact_loads(tp, v_floor)
+        external = {}
+        for s, (force, point) in zip(self.contact_spheres, loads):
+            b = self.body_id(s.body)
+            n, f = external.get(b, (0, 0))
+            external[b] = (n + ca.cross(point, force), f + force)
+        tau = self.project(q, dynamics.inverse_dynamics(self._mj, qpos, qvel, qacc, external))
+        feet = []
+        for side in self.feet:
+            suffix = "_r" if side == "right" else "_l"
+            total = sum((f for s, (f, _) in zip(self.contact_spheres, loads) if s.body.endswith(suffix)),
+                        ca.SX.zeros(3))
+            feet.append(self.rotate_to_ground(total))
+        return tau, ca.horzcat(*feet) if feet else ca.SX(3, 0)
 
     @functools.cached_property
     def expansion_function(self) -> ca.Function:
@@ -267,14 +301,15 @@ class Model:
 
     @functools.cached_property
     def contact_function(self) -> ca.Function:
-        """Per-sphere forces on the feet (3 x nsphere, N) and application points (3 x nsphere, m), ground frame."""
-        q, qd, _ = self._symbols()
+        """Per-sphere forces on the feet (3 x nsphere, N) and application points (3 x nsphere, m), ground frame,
+        at (q, q̇, v_floor)."""
+        q, qd, _, v_floor = self._symbols_with_floor()
         tp = self.tree(q, qd)
-        loads = self.contact_loads(tp)
+        loads = self.contact_loads(tp, v_floor)
         forces = [self.rotate_to_ground(f) for f, _ in loads]
         points = [self.to_ground(p) for _, p in loads]
-        return ca.Function("contact", [q, qd], [ca.horzcat(*forces), ca.horzcat(*points)], ["q", "qd"],
-                           ["force", "point"])
+        return ca.Function("contact", [q, qd, v_floor], [ca.horzcat(*forces), ca.horzcat(*points)],
+                           ["q", "qd", "v_floor"], ["force", "point"])
 
     @functools.cached_property
     def kinematics_function(self) -> ca.Function:
@@ -318,6 +353,16 @@ class Model:
         tau = fn(q.T, qd.T, qdd.T, ca.horzcat(*[ca.DM(w) for w in wrench]))
         tau = np.array(tau).T
         return tau[0] if single else tau
+
+    def sphere_loads(self, q, qd, floor_velocity=None) -> tuple[np.ndarray, np.ndarray]:
+        """Contact force on each sphere's foot (N) and its point of application (m), ground frame, for states
+        q, q̇ of shape (N, n): two arrays of shape (N, nsphere, 3). ``floor_velocity`` (3,) m/s, ground frame."""
+        q, qd = np.atleast_2d(np.asarray(q, float)), np.atleast_2d(np.asarray(qd, float))
+        frames, ns = q.shape[0], len(self.contact_spheres)
+        v_floor = np.zeros(3) if floor_velocity is None else np.asarray(floor_velocity, float)
+        forces, points = self.contact_function.map(frames)(q.T, qd.T, np.tile(v_floor[:, None], frames))
+        # mapped outputs stand side by side: column = frame·nsphere + sphere
+        return tuple(np.array(x).reshape(3, frames, ns).transpose(1, 2, 0) for x in (forces, points))
 
     def body_origins(self, q) -> dict[str, np.ndarray]:
         """Ground-frame origin (m) of every body at one configuration."""

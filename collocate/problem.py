@@ -75,11 +75,13 @@ class Problem:
     filter_cutoff_hz: float | None = 6.0  # None: no filtering
     filter_order: int = 4
     event_threshold_n: float = 20.0
+    belt_velocity: tuple | str | None = None  # walking-surface velocity (m/s, ground frame); "auto"; None = at rest
     window: Window = Window()
     mesh_interval_s: float = 0.01
     transcription: str = "trapezoidal"
     tracking: tuple[TrackingGroup, ...] = ()
     effort: EffortGoal = EffortGoal()
+    grf_tracking_weight: float = 0.0  # weight of Σ_feet |F_sim − F_meas|² / BW² (not in paper 004; 0 = off)
     bounds: tuple[Bound, ...] = ()
     default_bound_around_data: float | None = None  # ± (rad / m) around the data for unbounded coordinates
     zero_initial_excitations: tuple[str, ...] = ()  # actuators whose initial-guess excitation is 0

@@ -281,6 +281,13 @@ def fill_defaults(schema: dict, data):
     return data
 
 
+def _belt(value):
+    """None (overground), "auto", or a ground-frame velocity tuple (m/s)."""
+    if value is None or value == "auto":
+        return value
+    return tuple(float(v) for v in value)
+
+
 def _float_or_none(value):
     return None if value is None else float(value)
 
@@ -389,9 +396,11 @@ class _Builder:
             ik=self.path(trial["ik"], "trial.ik"), grf=self.path(trial["grf"], "trial.grf"),
             mapping=self.mapping(trial.get("mapping")), filter_cutoff_hz=_float_or_none(trial["filter"]["cutoff_hz"]),
             filter_order=trial["filter"]["order"], event_threshold_n=float(trial["event_threshold_n"]),
+            belt_velocity=_belt(trial.get("belt_velocity_m_s")),
             window=self.window(raw.get("window", {}), data["window"]),
             mesh_interval_s=float(data["mesh"]["interval_s"]), transcription=data["transcription"],
             tracking=self.tracking(goals["tracking"]), effort=self.effort(goals["effort"]),
+            grf_tracking_weight=float(goals["grf_tracking"]["weight"]),
             bounds=self.bounds(data["bounds"]),
             around_data_default=None if around is None else (math.radians(around["rotations_deg"]),
                                                              float(around["translations_m"])),

@@ -100,6 +100,13 @@ SCHEMA: dict = {
             }, default={}),
             "event_threshold_n": _num("vertical ground reaction threshold in N for heel strike / toe-off",
                                       exclusiveMinimum=0, default=20.0),
+            "belt_velocity_m_s": {"default": None, "description":
+                                  "velocity of the walking surface in m/s, ground frame (treadmill belt), as "
+                                  "[vx, vy, vz]; \"auto\": detected from the data (zero overground); "
+                                  "null: overground (at rest)",
+                                  "anyOf": [{"type": "null"}, {"const": "auto"},
+                                            {"type": "array", "items": {"type": "number"}, "minItems": 3,
+                                             "maxItems": 3}]},
         }, required=["ik", "grf"]),
         "window": _obj("the time window: a stance of the affected leg (default) or explicit start_s and end_s", {
             "stance": {"type": "integer", "minimum": 0, "default": 0,
@@ -127,6 +134,10 @@ SCHEMA: dict = {
                             "additionalProperties": {"anyOf": [_num("factor", minimum=0),
                                                                {"const": "kfm_rule", "description":
                                                                 "(100 N·m / peak KFM in N·m)², paper 004"}]}},
+            }, default={}),
+            "grf_tracking": _obj("weight·Σ_feet |F_sim − F_measured|² / (body weight)²: track each foot's measured "
+                                 "ground reaction force (N, ground frame); not part of paper 004 (default off)", {
+                "weight": _num("GRF-tracking weight (0 = off)", minimum=0, default=0.0),
             }, default={}),
         }, default={}),
         "bounds": _obj("coordinate bounds, in addition to the model's ranges", {

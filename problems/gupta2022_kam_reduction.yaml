@@ -28,6 +28,7 @@ trial:
   mapping: "2=right,1=left"
   filter: {cutoff_hz: 6, order: 4}
   event_threshold_n: 20      # method.md §1 (choice): heel strike / toe-off at 20 N vertical GRF
+  belt_velocity_m_s: auto    # RCNL walked on a treadmill (belts tied, 1.2 m/s): the floor under the feet moves
 
 # Paper 004 §2.1/§2.3: t_i = 50 ms before heel strike, t_f = 40 ms after toe-off of the affected leg.
 window:

@@ -61,7 +61,8 @@ def test_friction_saturates_at_mu_times_normal_force_and_is_smooth_through_zero(
     assert -fast[0] / fast[2] == pytest.approx(coulomb.dynamic_friction, rel=0.02)  # opposes slip, → μd·N
     assert fast[1] == pytest.approx(0, abs=1e-9)
     peak, _ = _force(coulomb, height, [coulomb.transition_velocity, 0.0, 0.0])
-    assert -peak[0] / peak[2] == pytest.approx(coulomb.static_friction, rel=1e-3)  # static peak at v = v_t
+    # static peak at v = v_t; collocate smooths the min(v/vt, 1) kink: ½√ε = 0.5 % below OpenSim there
+    assert -peak[0] / peak[2] == pytest.approx(coulomb.static_friction * (1 - 0.5 * 1e-2), rel=1e-3)
     slips = np.linspace(-1e-3, 1e-3, 41)
     tangential = np.array([_force(coulomb, height, [v, 0, 0])[0][0] for v in slips])
     assert np.all(np.diff(tangential) < 0)  # monotone, no jump through zero slip
@@ -82,10 +83,10 @@ def test_contact_generalized_forces_equal_jacobian_transpose_of_sphere_forces():
     q[model.coordinate_index("pelvis_ty")] = mj.key_qpos[key][model.coordinate_index("pelvis_ty")] - 0.015
     qd = rng.normal(scale=0.05, size=q.size)  # slow enough that the feet stay loaded
     zeros = np.zeros(model.n)
-    forces, points = (np.array(x) for x in model.contact_function(q, qd))
+    forces, points = (np.array(x) for x in model.contact_function(q, qd, np.zeros(3)))
     assert forces[1].sum() > 100  # vertical (ground Y) load on the feet, N
     without = np.array(model.inverse_dynamics_function(q, qd, zeros, np.zeros((6, mj.nbody)))).ravel()
-    with_contact = np.array(model.dynamics_residual_function(q, qd, zeros)).ravel()
+    with_contact = np.array(model.dynamics_residual_function(q, qd, zeros, np.zeros(3))).ravel()
     data.qpos[:] = q
     mujoco.mj_kinematics(mj, data)
     mujoco.mj_comPos(mj, data)

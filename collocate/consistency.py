@@ -1,0 +1,96 @@
+"""Independent check of a solution with MuJoCo's own inverse dynamics.
+
+At every mesh point, and at the midpoint between consecutive collocation points (states interpolated with the
+scheme's polynomials: cubic Hermite for q and q̇, linear for q̈ and excitations), ``mujoco.mj_inverse`` (contacts
+and constraints disabled) gives the generalized forces the motion needs; subtracting the solution's contact
+forces (Jᵀf with ``mj_jac`` at each sphere's point of application) and actuator torques leaves the residual.
+At the six pelvis coordinates that is the residual force (N) and moment (N·m) the model would need: near zero
+at collocation points (constraint tolerance), the discretization error between them.
+"""
+
+from __future__ import annotations
+
+import mujoco
+import numpy as np
+
+PELVIS_TRANSLATIONS = ("pelvis_tx", "pelvis_ty", "pelvis_tz")
+PELVIS_ROTATIONS = ("pelvis_tilt", "pelvis_list", "pelvis_rotation")
+
+
+def _hermite_mid(x0, x1, d0, d1, h):
+    """Value at the midpoint of a cubic Hermite segment with end values x and slopes d over length h."""
+    return 0.5 * (x0 + x1) + h / 8.0 * (d0 - d1)
+
+
+def midpoint_states(times, q, u, a, e):
+    """States between consecutive collocation points (times, q, u, a, e) by the scheme's interpolants."""
+    h = np.diff(times)[:, None]
+    qm = _hermite_mid(q[:-1], q[1:], u[:-1], u[1:], h)
+    um = _hermite_mid(u[:-1], u[1:], a[:-1], a[1:], h)
+    return 0.5 * (times[:-1] + times[1:]), qm, um, 0.5 * (a[:-1] + a[1:]), 0.5 * (e[:-1] + e[1:])
+
+
+def residuals(model, q, u, a, e, floor_velocity=None) -> np.ndarray:
+    """Residual generalized forces (points × nv, MuJoCo dof order; N·m or N) of states q, u, a, e."""
+    mj = _oracle_model(model)
+    data = mujoco.MjData(mj)
+    expand = model.expansion_function.map(q.shape[0])
+    qpos, qvel, qacc = (np.array(x).T for x in expand(q.T, u.T, a.T))
+    forces, points = model.sphere_loads(q, u, floor_velocity)  # points × sphere × 3, ground frame
+    ns = len(model.contact_spheres)
+    R, p0 = model.ground_rotation, model.ground_origin
+    bodies = [model.body_id(s.body) for s in model.contact_spheres]
+    gear = np.zeros((mj.nv, len(model.actuators)))
+    for j, act in enumerate(model.actuators):
+        gear[mj.jnt_dofadr[mj.joint(act.coordinate).id], j] = act.optimal_force
+    out = np.zeros((q.shape[0], mj.nv))
+    jacp = np.zeros((3, mj.nv))
+    for k in range(q.shape[0]):
+        data.qpos[:], data.qvel[:], data.qacc[:] = qpos[k], qvel[k], qacc[k]
+        mujoco.mj_inverse(mj, data)
+        applied = gear @ e[k]
+        for s in range(ns):
+            mujoco.mj_jac(mj, data, jacp, None, p0 + R @ points[k, s], bodies[s])
+            applied = applied + jacp.T @ (R @ forces[k, s])
+        out[k] = data.qfrc_inverse - applied
+    return out
+
+
+def _oracle_model(model):
+    mj = model.compile_fresh()
+    mj.opt.disableflags |= int(mujoco.mjtDisableBit.mjDSBL_CONSTRAINT) | int(mujoco.mjtDisableBit.mjDSBL_CONTACT)
+    return mj
+
+
+def project_to_coordinates(model, q, r) -> np.ndarray:
+    """Residuals on the independent coordinates (points × n): dependent rows added through the couplings' slopes."""
+    dof = {c.name: c.dof_index for c in model.joints}
+    out = np.array([r[:, c.dof_index] for c in model.coordinates]).T
+    for c in model.couplings:
+        i = model.coordinate_index(c.independent)
+        out[:, i] += c.slope(q[:, i]) * r[:, dof[c.dependent]]
+    return out
+
+
+def _summarize(model, q, r) -> dict:
+    mj_dof = {c.name: c.dof_index for c in model.joints}
+    trans = r[:, [mj_dof[c] for c in PELVIS_TRANSLATIONS if c in mj_dof]]
+    rot = r[:, [mj_dof[c] for c in PELVIS_ROTATIONS if c in mj_dof]]
+    return {"pelvis_force_rms_n": float(np.sqrt(np.mean(np.sum(trans**2, axis=1)))),
+            "pelvis_moment_rms_nm": float(np.sqrt(np.mean(np.sum(rot**2, axis=1)))),
+            "pelvis_force_max_n": float(np.max(np.linalg.norm(trans, axis=1))),
+            "pelvis_moment_max_nm": float(np.max(np.linalg.norm(rot, axis=1))),
+            "largest_residual_per_coordinate": dict(zip(model.coordinate_names, np.max(
+                np.abs(project_to_coordinates(model, q, r)), axis=0).tolist()))}
+
+
+def consistency_check(solution) -> dict:
+    """``{"mesh": {...}, "midpoint": {...}}`` pelvis residual RMS (N, N·m) and largest residual per coordinate."""
+    model = solution.model
+    mesh = solution.mesh
+    belt = solution.floor_velocity
+    r_mesh = residuals(model, solution.q[mesh], solution.u[mesh], solution.a[mesh], solution.e[mesh], belt)
+    _, qm, um, am, em = midpoint_states(solution.times, solution.q, solution.u, solution.a, solution.e)
+    r_mid = residuals(model, qm, um, am, em, belt)
+    return {"mesh": _summarize(model, solution.q[mesh], r_mesh), "midpoint": _summarize(model, qm, r_mid),
+            "method": "mujoco.mj_inverse minus contact Jᵀf (mj_jac) and actuator torques; pelvis rows"}

@@ -1,0 +1,187 @@
+"""A solved (or failed) problem as tables with named columns, and the files a solve writes.
+
+Outputs of ``collocate solve`` (all OpenSim formats, ground frame, SI units):
+``states.sto`` (q in rad/m and q̇ per coordinate: columns ``<coordinate>`` and ``<coordinate>_speed``),
+``controls.sto`` (excitations per actuator, dimensionless), ``grf.mot`` + ``grf_external_loads.xml`` (the contact
+model's ground reactions per foot: force N, CoP m, free moment N·m), ``knee_moments.sto`` (external KAM/KFM of the
+affected leg, pre = inverse dynamics of the trial, post = simulation), ``summary.json`` and ``ipopt.log``.
+"""
+
+from __future__ import annotations
+
+import json
+import platform
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import casadi as ca
+import mujoco
+import numpy as np
+
+from . import __version__, analysis
+from .data import Table, grf_table, write_external_loads, write_storage
+from .solve import inverse_dynamics_of_trial
+from .transcription import GRAVITY
+
+MESH_LABEL = "mesh"
+
+
+@dataclass
+class Solution:
+    """States, accelerations and excitations at every collocation point (mesh points and, for
+    Hermite–Simpson, interval midpoints), with the solver's status and timings."""
+
+    setup: object
+    transcription: object
+    times: np.ndarray  # s
+    q: np.ndarray  # points × n, rad / m
+    u: np.ndarray  # points × n, per s
+    a: np.ndarray  # points × n, per s²
+    e: np.ndarray  # points × na, excitations
+    status: str
+    success: bool
+    iterations: int
+    objective: float
+    terms: dict
+    build_seconds: float
+    solve_seconds: float
+    peak_memory_mb: float
+    violated: list = field(default_factory=list)
+
+    @classmethod
+    def from_result(cls, setup, tr, result, build_seconds, peak_memory_mb):
+        values = tr.unpack(result.x)
+        tracking, effort = (float(v) for v in tr.cost_terms(result.x))
+        g = np.array(ca.Function("g", [tr.nlp["x"]], [tr.nlp["g"]])(result.x)).ravel()
+        worst = np.argsort(-np.abs(g))[:10]
+        violated = [{"constraint": tr.constraint_names[i], "value": float(g[i])} for i in worst
+                    if abs(g[i]) > 1e-4] if not result.success else []
+        return cls(setup, tr, tr.times, values["q"], values["u"], values["a"], values["e"], result.status,
+                   result.success, result.iterations, result.objective,
+                   {"tracking": tracking, "effort": effort}, build_seconds, result.solve_seconds, peak_memory_mb,
+                   violated)
+
+    @property
+    def model(self):
+        return self.setup.model
+
+    @property
+    def mesh(self) -> np.ndarray:
+        """Indices of the mesh points among the collocation points."""
+        step = 2 if self.transcription.ocp.scheme == "hermite-simpson" else 1
+        return np.arange(0, self.times.size, step)
+
+    @property
+    def floor_velocity(self) -> np.ndarray:
+        """Velocity of the walking surface (m/s, ground frame) the solve assumed."""
+        return self.transcription.ocp.floor_velocity
+
+    def motion(self):
+        """The solution as an :class:`~collocate.analysis.Motion` with the contact model's ground reactions."""
+        return analysis.motion_from_states(self.model, self.times, self.q, self.u, self.setup.problem.affected_side,
+                                           self.a, self.floor_velocity)
+
+    def foot_reactions(self) -> dict:
+        """Per foot: (force N, CoP m — nan while unloaded, free moment N·m) of the contact model, ground frame."""
+        return {foot: (r.force, r.cop, r.free_moment) for foot, r in self.motion().feet.items()}
+
+    def actuator_torques(self) -> np.ndarray:
+        """Actuator torques (points × na; N·m or N) = excitation × optimal force."""
+        return self.e * np.array([a.optimal_force for a in self.model.actuators])
+
+    def generalized_forces(self) -> np.ndarray:
+        """Actuator torques placed on the coordinates (points × n); unactuated coordinates 0."""
+        tau = np.zeros((self.times.size, self.model.n))
+        for j, a in enumerate(self.model.actuators):
+            tau[:, self.model.coordinate_index(a.coordinate)] += self.actuator_torques()[:, j]
+        return tau
+
+    def knee_moments(self) -> dict:
+        """External KAM/KFM (N·m) of the affected leg at the points: pre (trial ID) and post (simulation)."""
+        side = self.setup.problem.affected_side
+        pre_tau = inverse_dynamics_of_trial(self.model, self.setup.trial, self.times, self.setup.problem)
+        pre = analysis.external_knee_moments_from_forces(self.model, pre_tau, side)
+        post = analysis.external_knee_moments_from_forces(self.model, self.generalized_forces(), side)
+        return {"kam_pre": pre["kam"], "kam_post": post["kam"], "kfm_pre": pre["kfm"], "kfm_post": post["kfm"]}
+
+    def peak_summary(self) -> dict:
+        """First/second peaks (N·m) pre and post, and their % changes, over the affected leg's stance."""
+        moments = self.knee_moments()
+        hs, to = self.setup.knee_moments_pre["stance"]
+        out = {}
+        for name in ("kam", "kfm"):
+            pre = list(analysis.peaks(self.times, moments[f"{name}_pre"], hs, to))
+            post = list(analysis.peaks(self.times, moments[f"{name}_post"], hs, to))
+            change = [100.0 * (b - a) / abs(a) if a else float("nan") for a, b in zip(pre, post)]
+            out[f"{name}_peaks_nm"] = {"pre": pre, "post": post, "change_pct": change}
+        return out
+
+    def headline(self) -> str:
+        peaks = self.peak_summary()
+        kam, kfm = peaks["kam_peaks_nm"], peaks["kfm_peaks_nm"]
+        fmt = lambda p: f"{p['pre'][0]:.1f}/{p['pre'][1]:.1f} → {p['post'][0]:.1f}/{p['post'][1]:.1f} N·m"  # noqa: E731
+        return (f"{self.status} after {self.iterations} iterations in {self.solve_seconds:.1f} s "
+                f"(build {self.build_seconds:.1f} s); KAM peaks {fmt(kam)}; KFM peaks {fmt(kfm)}")
+
+
+def _table(times, labels, columns) -> Table:
+    return Table(time=np.asarray(times, float), labels=list(labels), data=np.column_stack(columns),
+                 in_degrees=False)
+
+
+def write_outputs(solution: Solution, out: Path) -> None:
+    """Write every output file of a solve into ``out`` (see the module docstring)."""
+    from .consistency import consistency_check
+
+    model = solution.model
+    names = list(model.coordinate_names)
+    write_storage(out / "states.sto", _table(solution.times, names + [f"{c}_speed" for c in names],
+                                             [solution.q, solution.u]), name="states")
+    write_storage(out / "controls.sto", _table(solution.times, [a.name for a in model.actuators], [solution.e]),
+                  name="controls")
+    feet = solution.foot_reactions()
+    write_storage(out / "grf.mot", grf_table(solution.times, feet), name="grf")
+    write_external_loads(out / "grf_external_loads.xml", "grf.mot")
+    moments = solution.knee_moments()
+    bwht = solution.setup.problem.mass_kg * GRAVITY * solution.setup.problem.height_m / 100.0
+    labels = list(moments) + [f"{k}_pct_bwht" for k in moments]
+    write_storage(out / "knee_moments.sto", _table(solution.times, labels, [np.column_stack(list(moments.values())),
+                                                                            np.column_stack(list(moments.values())) / bwht]),
+                  name="knee_moments")
+    summary = summary_dict(solution, out / "ipopt.log")
+    summary["consistency"] = consistency_check(solution)
+    (out / "summary.json").write_text(json.dumps(summary, indent=2, default=float))
+
+
+def summary_dict(solution: Solution, log: Path | None = None) -> dict:
+    """The JSON-ready summary of a solve (see docs/architecture.md for the keys)."""
+    from .problem import problem_hash
+
+    sizes = solution.transcription.sizes()
+    return {
+        "status": "success" if solution.success else solution.status,
+        "solver_status": solution.status,
+        "iterations": solution.iterations,
+        "objective": solution.objective,
+        "objective_terms": solution.terms,
+        **solution.peak_summary(),
+        "kfm_peak_experimental_nm": solution.setup.kfm_peak_nm,
+        "window_s": [solution.setup.start, solution.setup.end],
+        "transcription": sizes,
+        "build_seconds": solution.build_seconds,
+        "solve_seconds": solution.solve_seconds,
+        "peak_memory_mb": solution.peak_memory_mb,
+        "violated_constraints": solution.violated,
+        "versions": {"collocate": __version__, "casadi": ca.__version__, "ipopt": _ipopt_version(log),
+                     "mujoco": mujoco.__version__, "python": platform.python_version()},
+        "problem_hash": problem_hash(solution.setup.problem),
+    }
+
+
+def _ipopt_version(log: Path | None) -> str:
+    """Ipopt's version from its log ('This is Ipopt version 3.14.x, ...'), else the casadi bundle."""
+    if log is not None and log.is_file():
+        for line in log.read_text(errors="replace").splitlines()[:20]:
+            if line.startswith("This is Ipopt version"):
+                return line.split("version", 1)[1].split(",")[0].strip()
+    return "bundled with casadi " + ca.__version__

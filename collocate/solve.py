@@ -1,0 +1,258 @@
+"""Set up and solve a :class:`~collocate.problem.Problem`: load the model (importing an .osim on the fly) and the
+trial, choose the window and mesh, build the tracking OCP (reference, weights, bounds, initial guess), transcribe
+it, run Ipopt, and hand the result to :mod:`collocate.solution` for outputs.
+"""
+
+from __future__ import annotations
+
+import os
+import resource
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import casadi as ca
+import numpy as np
+
+
+from .model import Model, load_model, point_load
+from .problem import Problem
+from .transcription import Transcription, TrackingOCP, collocation_times, transcribe
+
+#: Ipopt defaults (Moco's: convergence and constraint tolerance 1e-4); MUMPS without its own scaling/permuting
+#: halved linear-solver time in the feasibility prototype (performance-notes.md).
+IPOPT_DEFAULTS = {"tol": 1e-4, "constr_viol_tol": 1e-4, "max_iter": 1000, "mu_strategy": "adaptive",
+                  "linear_solver": "mumps", "mumps_permuting_scaling": 0, "mumps_scaling": 0,
+                  "hessian_approximation": "exact", "print_level": 5}
+FOOT_BODY = {"right": "calcn_r", "left": "calcn_l"}
+SIDE_SUFFIX = {"right": "r", "left": "l"}
+UNBOUNDED = 10.0  # rad or m: the box used for coordinates without a range
+
+
+@dataclass
+class Setup:
+    """Everything prepared from a problem before the NLP: model, trial, window, pre-simulation inverse dynamics."""
+
+    problem: Problem
+    model: Model
+    trial: object
+    start: float  # s
+    end: float  # s
+    intervals: int
+    knee_moments_pre: dict  # "time" (s), "kam"/"kfm" (N·m, external) of the affected leg over the window
+    kfm_peak_nm: float
+    ocp: TrackingOCP
+    notes: list = field(default_factory=list)
+
+
+def load_problem_model(problem: Problem) -> Model:
+    """The problem's model: an MJCF, or an .osim imported with the problem's import options."""
+    if str(problem.model).lower().endswith(".osim"):
+        from .osim_import import import_osim
+
+        report = import_osim(problem.model, **problem.import_options)
+        return load_model(report.mjcf)
+    return load_model(problem.model)
+
+
+def trial_kinematics(trial, model: Model, times, problem: Problem):
+    """q, q̇, q̈ (len(times) × n, rad/m) of the model's coordinates from the trial; absent coordinates are 0."""
+    present = [c for c in model.coordinate_names if c in trial.coordinate_names]
+    kin = trial.kinematics(times, present, cutoff_hz=problem.filter_cutoff_hz, order=problem.filter_order)
+    out = [np.zeros((len(times), model.n)) for _ in range(3)]
+    for k, name in enumerate(present):
+        i = model.coordinate_index(name)
+        out[0][:, i], out[1][:, i], out[2][:, i] = kin.q[:, k], kin.qdot[:, k], kin.qddot[:, k]
+    return tuple(out)
+
+
+def measured_wrenches(trial, times) -> dict:
+    """Measured ground reactions as body wrenches (ground frame) on each foot's calcaneus, on ``times``."""
+    wrenches = {}
+    for side, body in FOOT_BODY.items():
+        if side not in trial.feet:
+            continue
+        r = trial.ground_reaction(side, times)
+        wrenches[body] = point_load(np.nan_to_num(r.cop), r.force, r.free_moment)
+    return wrenches
+
+
+def inverse_dynamics_of_trial(model: Model, trial, times, problem: Problem) -> np.ndarray:
+    """Generalized forces (len(times) × n; N·m / N) of the trial's motion with its measured ground reactions."""
+    q, qd, qdd = trial_kinematics(trial, model, times, problem)
+    return model.inverse_dynamics(q, qd, qdd, measured_wrenches(trial, times))
+
+
+def _effort_weights(problem: Problem, model: Model, kfm_peak_nm: float) -> np.ndarray:
+    weights = []
+    for a in model.actuators:
+        factor = problem.effort.factors.get(a.name, 1.0)
+        if factor == "kfm_rule":
+            factor = (100.0 / kfm_peak_nm) ** 2
+        weights.append(problem.effort.weight * float(factor))
+    return np.asarray(weights)
+
+
+def _tracking_weights(problem: Problem, model: Model) -> tuple[np.ndarray, np.ndarray]:
+    wq, wu = np.zeros(model.n), np.zeros(model.n)
+    for group in problem.tracking:
+        for name in group.coordinates:
+            i = model.coordinate_index(name)
+            wq[i], wu[i] = group.weight, group.weight * group.velocity_factor
+    return wq, wu
+
+
+def _bounds_function(problem: Problem, model: Model, reference):
+    """q_bounds(times) -> (lower, upper): the model's ranges intersected with the problem's absolute and
+    data-relative bounds (rad / m)."""
+    lo = np.array([c.range[0] if c.range else -UNBOUNDED for c in model.coordinates])
+    hi = np.array([c.range[1] if c.range else UNBOUNDED for c in model.coordinates])
+
+    def q_bounds(times):
+        q_ref = reference(times)[0]
+        lower, upper = np.tile(lo, (len(times), 1)), np.tile(hi, (len(times), 1))
+        for b in problem.bounds:
+            i = model.coordinate_index(b.coordinate)
+            base = q_ref[:, i] if b.relative else 0.0
+            lower[:, i] = np.maximum(lower[:, i], base + b.lower)
+            upper[:, i] = np.minimum(upper[:, i], base + b.upper)
+        return lower, np.maximum(upper, lower)
+
+    return q_bounds
+
+
+def _measured_grf(trial, model: Model):
+    """measured_grf(times) -> (len, 3, nfeet) ground reaction forces (N, ground frame) of the model's feet."""
+    return lambda times: np.stack([trial.ground_reaction(side, times).force for side in model.feet], axis=2)
+
+
+def prepare(problem: Problem) -> Setup:
+    """Load and check everything a solve needs (problem-file stages 2 and 3); build the tracking OCP."""
+    from . import analysis
+    from .problem_file import check_against_trial, load_problem_trial, problem_error, resolve
+
+    model = load_problem_model(problem)
+    if not problem.resolved:
+        problem = resolve(problem, model)
+    trial = load_problem_trial(problem)
+    start, end = check_against_trial(problem, trial)
+    intervals = max(1, int(round((end - start) / problem.mesh_interval_s)))
+    reference = lambda times: trial_kinematics(trial, model, times, problem)  # noqa: E731
+    grid = np.linspace(start, end, 10 * intervals + 1)
+    moments = analysis.external_knee_moments_from_forces(
+        model, inverse_dynamics_of_trial(model, trial, grid, problem), problem.affected_side)
+    hs, to = _stance_in(trial.events(problem.affected_side, problem.event_threshold_n).stances(), start, end)
+    kfm_peak = max(analysis.peaks(grid, moments["kfm"], hs, to))
+    uses_rule = "kfm_rule" in problem.effort.factors.values()
+    if uses_rule and not kfm_peak > 0:
+        raise problem_error(problem, "goals.effort.factors", f"the trial's peak external knee flexion moment is "
+                            f"{kfm_peak:.3g} N·m; the kfm_rule needs a positive peak")
+    wq, wu = _tracking_weights(problem, model)
+    floor_velocity = _floor_velocity(problem, model, trial, grid)
+    ocp = TrackingOCP(model=model, start=start, end=end, intervals=intervals, scheme=problem.transcription,
+                      reference=reference, weight_q=wq, weight_u=wu,
+                      effort_weight=_effort_weights(problem, model, kfm_peak),
+                      q_bounds=_bounds_function(problem, model, reference),
+                      guess_excitation=_guess_excitation(problem, model, trial), mass_kg=problem.mass_kg,
+                      grf_weight=problem.grf_tracking_weight, measured_grf=_measured_grf(trial, model),
+                      floor_velocity=floor_velocity)
+    pre = {"time": grid, "kam": moments["kam"], "kfm": moments["kfm"], "stance": (hs, to)}
+    return Setup(problem, model, trial, start, end, intervals, pre, kfm_peak, ocp)
+
+
+def _floor_velocity(problem: Problem, model: Model, trial, times) -> np.ndarray:
+    """The walking surface's velocity (m/s, ground frame): given, detected ("auto"), or at rest."""
+    from . import analysis
+
+    if problem.belt_velocity is None:
+        return np.zeros(3)
+    if problem.belt_velocity == "auto":
+        motion = analysis.motion_from_trial(trial, times, problem.affected_side)
+        return analysis.belt_velocity(model, motion, problem.event_threshold_n)
+    return np.asarray(problem.belt_velocity, float)
+
+
+def _guess_excitation(problem: Problem, model: Model, trial):
+    """guess(times) -> excitations (len × na): ID torque / optimal force (or zero), chosen actuators zero."""
+    index = {a.name: j for j, a in enumerate(model.actuators)}
+    force = np.array([a.optimal_force for a in model.actuators])
+    coord_of = [model.coordinate_index(a.coordinate) for a in model.actuators]
+
+    def guess(times):
+        if problem.initial_excitations == "zero":
+            return np.zeros((len(times), len(force)))
+        e = inverse_dynamics_of_trial(model, trial, times, problem)[:, coord_of] / force
+        for name in problem.zero_initial_excitations:
+            e[:, index[name]] = 0.0
+        return e
+
+    return guess
+
+
+def _stance_in(stances, start, end) -> tuple[float, float]:
+    """The stance (heel strike, toe-off; s) that lies in the window [start, end]."""
+    for hs, to in stances:
+        if hs >= start - 1e-9 and to <= end + 1e-9:
+            return hs, to
+    return start, end
+
+
+@dataclass
+class IpoptResult:
+    """What Ipopt returned: scaled solution vector, status text, success flag, iterations, timings (s)."""
+
+    x: np.ndarray
+    status: str
+    success: bool
+    iterations: int
+    solve_seconds: float
+    objective: float
+    stats: dict
+
+
+def run_ipopt(tr: Transcription, options: dict | None = None, log_file: str | os.PathLike | None = None,
+              print_time: bool = False) -> IpoptResult:
+    """Solve the transcribed NLP with Ipopt (exact Hessian by default)."""
+    ipopt = {**IPOPT_DEFAULTS, **(options or {})}
+    if log_file is not None:
+        ipopt["output_file"] = os.fspath(log_file)
+        ipopt["file_print_level"] = 5
+    solver = ca.nlpsol("solver", "ipopt", tr.nlp, {"ipopt": ipopt, "print_time": print_time})
+    t0 = time.perf_counter()
+    sol = solver(x0=tr.x0, lbx=tr.lbx, ubx=tr.ubx, lbg=tr.lbg, ubg=tr.ubg)
+    elapsed = time.perf_counter() - t0
+    stats = solver.stats()
+    return IpoptResult(np.array(sol["x"]).ravel(), stats.get("return_status", "unknown"),
+                       bool(stats.get("success", False)), int(stats.get("iter_count", -1)), elapsed,
+                       float(sol["f"]), stats)
+
+
+def peak_memory_mb() -> float:
+    """Peak resident memory of this process (MB)."""
+    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
+
+
+def solve(problem: Problem, output_dir: str | os.PathLike | None = None, *, parallel: str = "serial",
+          threads: int = 1, verbose: bool = True):
+    """Solve ``problem``; write the outputs to ``output_dir`` when given. Returns a :class:`Solution`."""
+    from .solution import Solution, write_outputs
+
+    t0 = time.perf_counter()
+    setup = prepare(problem)
+    tr = transcribe(setup.ocp, parallel=parallel, threads=threads)
+    build_seconds = time.perf_counter() - t0
+    if verbose:
+        print(tr.describe())
+    out = Path(output_dir) if output_dir is not None else None
+    if out is not None:
+        out.mkdir(parents=True, exist_ok=True)
+    options = dict(problem.solver)
+    if not verbose:
+        options.setdefault("print_level", 0)
+    result = run_ipopt(tr, options, out / "ipopt.log" if out is not None else None)
+    solution = Solution.from_result(setup, tr, result, build_seconds, peak_memory_mb())
+    if out is not None:
+        write_outputs(solution, out)
+    if verbose:
+        print(solution.headline())
+    return solution

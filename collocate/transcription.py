@@ -1,0 +1,252 @@
+"""Direct-collocation transcription of a tracking optimal-control problem with implicit multibody dynamics
+(Moco-style trapezoidal and Hermite–Simpson), into a CasADi NLP that can be printed, sized and timed.
+
+States q (rad/m) and u = q̇, accelerations a = q̈ (algebraic variables at every collocation point, as Moco's
+implicit mode), excitations e ∈ [−1, 1]. At every collocation point the inverse-dynamics residual with the
+foot–ground contact forces equals the actuator torques, τ_ID(q, u, a) = B·diag(F_opt)·e, with unactuated rows
+(the six pelvis coordinates) equal to zero: no residual actuators.
+
+Defects, per interval of length h between mesh points k and k+1 (midpoint m for Hermite–Simpson):
+* trapezoidal: (q₊ − q)/h = (u + u₊)/2, (u₊ − u)/h = (a + a₊)/2; cost by the trapezoidal rule;
+* Hermite–Simpson (separated form): q_m = (q + q₊)/2 + h/8·(u − u₊), u_m = (u + u₊)/2 + h/8·(a − a₊),
+  (q₊ − q)/h = (u + 4u_m + u₊)/6, (u₊ − u)/h = (a + 4a_m + a₊)/6, e_m = (e + e₊)/2; cost by Simpson's rule.
+
+Scaling: variables are divided by per-coordinate scales (q: 1 rad or 1 m; u, a: from the reference motion);
+defects are divided by the u/a scales, dynamics rows by body weight (slides), the optimal force (actuated rows)
+or 100 N·m (unactuated rotations), so the NLP does not depend on units.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+
+import casadi as ca
+import numpy as np
+
+from .model import Model
+
+GRAVITY = 9.80665  # m/s²
+UNACTUATED_MOMENT_SCALE = 100.0  # N·m, scale of unactuated rotational residual rows
+
+
+@dataclass
+class TrackingOCP:
+    """A tracking optimal-control problem as arrays and callables (built from a Problem and a Trial).
+
+    ``reference(times) -> (q, u, a)`` each (len(times), n) in rad/m (per s, per s²), the data to track and the
+    initial guess; ``weight_q``/``weight_u`` (n,) tracking weights per coordinate; ``effort_weight`` (na,) per
+    actuator; ``q_bounds(times) -> (lower, upper)`` each (len(times), n); ``guess_excitation(times)`` (len, na).
+    """
+
+    model: Model
+    start: float  # s
+    end: float  # s
+    intervals: int
+    scheme: str
+    reference: object
+    weight_q: np.ndarray
+    weight_u: np.ndarray
+    effort_weight: np.ndarray
+    q_bounds: object
+    guess_excitation: object
+    mass_kg: float
+    grf_weight: float = 0.0  # weight of Σ_feet |F_model − F_measured|² / (body weight)²; 0 = off
+    measured_grf: object = None  # measured_grf(times) -> (len, 3, nfeet) N, ground frame, feet as model.feet
+    floor_velocity: np.ndarray = field(default_factory=lambda: np.zeros(3))  # m/s, ground frame (treadmill belt)
+
+
+def collocation_times(start: float, end: float, intervals: int, scheme: str) -> np.ndarray:
+    """Times (s) of the collocation points: mesh points, with interval midpoints interleaved for Hermite–Simpson."""
+    if scheme == "hermite-simpson":
+        return np.linspace(start, end, 2 * intervals + 1)
+    if scheme == "trapezoidal":
+        return np.linspace(start, end, intervals + 1)
+    raise ValueError(f"unknown transcription {scheme!r}")
+
+
+def quadrature_weights(times: np.ndarray, scheme: str) -> np.ndarray:
+    """Weights w with ∫ L dt ≈ Σ w_i L(t_i) for the scheme's points (trapezoidal or Simpson per interval)."""
+    w = np.zeros(times.size)
+    if scheme == "trapezoidal":
+        h = np.diff(times)
+        w[:-1] += h / 2
+        w[1:] += h / 2
+        return w
+    h = times[2::2] - times[:-2:2]
+    w[:-2:2] += h / 6
+    w[1::2] += 4 * h / 6
+    w[2::2] += h / 6
+    return w
+
+
+@dataclass
+class Transcription:
+    """The NLP of a :class:`TrackingOCP`: variables X (per-point blocks [q, u, a, e], scaled), bounds, guess."""
+
+    ocp: TrackingOCP
+    times: np.ndarray
+    nlp: dict
+    lbx: np.ndarray
+    ubx: np.ndarray
+    x0: np.ndarray
+    lbg: np.ndarray
+    ubg: np.ndarray
+    scale: np.ndarray  # (nx,) per-point variable scales
+    constraint_names: list = field(default_factory=list)
+    cost_terms: ca.Function | None = None
+    build_seconds: float = 0.0
+
+    @property
+    def n(self) -> int:
+        return self.ocp.model.n
+
+    @property
+    def na(self) -> int:
+        return len(self.ocp.model.actuators)
+
+    def unpack(self, x) -> dict[str, np.ndarray]:
+        """Unscaled q, u, a (points × n) and e (points × na) from a scaled decision vector."""
+        X = np.asarray(x, dtype=float).reshape(-1, self.scale.size).T * self.scale[:, None]
+        n = self.n
+        return {"q": X[:n].T, "u": X[n:2 * n].T, "a": X[2 * n:3 * n].T, "e": X[3 * n:].T}
+
+    def sizes(self) -> dict:
+        """Numbers of variables, constraints and nonzeros of the constraint Jacobian and Lagrangian Hessian."""
+        x, g, f = self.nlp["x"], self.nlp["g"], self.nlp["f"]
+        jac = ca.jacobian_sparsity(g, x) if hasattr(ca, "jacobian_sparsity") else ca.jacobian(g, x).sparsity()
+        return {"variables": int(x.numel()), "constraints": int(g.numel()), "jacobian_nonzeros": int(jac.nnz()),
+                "points": int(self.times.size), "intervals": self.ocp.intervals, "scheme": self.ocp.scheme}
+
+    def describe(self) -> str:
+        s = self.sizes()
+        return (f"{s['scheme']} transcription: {s['intervals']} intervals, {s['points']} collocation points, "
+                f"{s['variables']:,} variables, {s['constraints']:,} equality constraints, "
+                f"{s['jacobian_nonzeros']:,} Jacobian nonzeros")
+
+
+def _row_scales(model: Model, mass_kg: float) -> np.ndarray:
+    force = {a.coordinate: a.optimal_force for a in model.actuators}
+    scales = []
+    for c in model.coordinates:
+        if c.kind == "slide":
+            scales.append(force.get(c.name, mass_kg * GRAVITY))
+        else:
+            scales.append(force.get(c.name, UNACTUATED_MOMENT_SCALE))
+    return np.asarray(scales)
+
+
+def _actuation_matrix(model: Model) -> np.ndarray:
+    B = np.zeros((model.n, len(model.actuators)))
+    for j, a in enumerate(model.actuators):
+        B[model.coordinate_index(a.coordinate), j] = a.optimal_force
+    return B
+
+
+def _variable_scales(model: Model, q_ref, u_ref, a_ref, na) -> np.ndarray:
+    s_q = np.ones(model.n)
+    s_u = np.maximum(np.max(np.abs(u_ref), axis=0), 1.0)
+    s_a = np.maximum(np.max(np.abs(a_ref), axis=0), 10.0)
+    return np.concatenate([s_q, s_u, s_a, np.ones(na)])
+
+
+def point_kernel(ocp: TrackingOCP, scale: np.ndarray) -> ca.Function:
+    """Per collocation point: scaled dynamics rows (n) and the cost integrand terms (tracking, effort).
+
+    Inputs: the scaled point block x̃ = [q, u, a, e]/scale and the reference (q_exp, u_exp, measured foot forces).
+    """
+    model = ocp.model
+    n, na, nf = model.n, len(model.actuators), len(model.feet)
+    xs = ca.SX.sym("x", 3 * n + na)
+    ref = ca.SX.sym("ref", 2 * n + 3 * nf)
+    x = xs * ca.DM(scale)
+    q, u, a, e = x[:n], x[n:2 * n], x[2 * n:3 * n], x[3 * n:]
+    tau, feet = model.residual_and_foot_forces_function(q, u, a, ca.DM(ocp.floor_velocity))
+    rows = (tau - ca.mtimes(ca.DM(_actuation_matrix(model)), e)) / ca.DM(_row_scales(model, ocp.mass_kg))
+    tracking = ca.sum1(ca.DM(ocp.weight_q) * (q - ref[:n]) ** 2) + ca.sum1(ca.DM(ocp.weight_u) * (u - ref[n:2 * n]) ** 2)
+    if ocp.grf_weight:
+        body_weight = ocp.mass_kg * GRAVITY
+        tracking = tracking + ocp.grf_weight * ca.sumsqr((ca.vec(feet) - ref[2 * n:]) / body_weight)
+    effort = ca.sum1(ca.DM(ocp.effort_weight) * e**2)
+    return ca.Function("point", [xs, ref], [rows, tracking, effort], ["x", "ref"], ["dynamics", "tracking", "effort"])
+
+
+def transcribe(ocp: TrackingOCP, parallel: str = "serial", threads: int = 1) -> Transcription:
+    """Build the NLP. ``parallel``: how the per-point kernel is mapped ('serial', 'thread' with ``threads``)."""
+    t_start = time.perf_counter()
+    model, scheme = ocp.model, ocp.scheme
+    n, na = model.n, len(model.actuators)
+    nx = 3 * n + na
+    times = collocation_times(ocp.start, ocp.end, ocp.intervals, scheme)
+    M = times.size
+    q_ref, u_ref, a_ref = ocp.reference(times)
+    scale = _variable_scales(model, q_ref, u_ref, a_ref, na)
+    kernel = point_kernel(ocp, scale)
+    X = ca.MX.sym("X", nx, M)
+    grf_ref = (ocp.measured_grf(times).reshape(M, -1, order="F") if ocp.grf_weight
+               else np.zeros((M, 3 * len(model.feet))))
+    REF = ca.DM(np.hstack([q_ref, u_ref, grf_ref]).T)
+    mapped = kernel.map(M, parallel, threads) if parallel == "thread" else kernel.map(M)
+    dyn, tracking, effort = mapped(X, REF)
+    weights = ca.DM(quadrature_weights(times, scheme))
+    cost_tracking = ca.mtimes(tracking, weights)
+    cost_effort = ca.mtimes(effort, weights)
+    defects, names = _defects(X, scale, n, na, times, scheme)
+    g = ca.vertcat(ca.vec(dyn), *defects)
+    names = [f"dynamics[{model.coordinate_names[i]}]@{k}" for k in range(M) for i in range(n)] + names
+    lbx, ubx = _bounds(ocp, times, q_ref, u_ref, a_ref, scale)
+    x0 = _guess(ocp, times, q_ref, u_ref, a_ref, scale)
+    nlp = {"x": ca.vec(X), "f": cost_tracking + cost_effort, "g": g}
+    terms = ca.Function("cost_terms", [nlp["x"]], [cost_tracking, cost_effort], ["x"], ["tracking", "effort"])
+    zeros = np.zeros(g.numel())
+    return Transcription(ocp, times, nlp, lbx, ubx, x0, zeros, zeros.copy(), scale, names, terms,
+                         time.perf_counter() - t_start)
+
+
+def _defects(X, scale, n, na, times, scheme):
+    """Scaled collocation defects (list of MX) and their names."""
+    s = ca.DM(scale)
+    Xu = X * ca.repmat(s, 1, X.shape[1])  # unscaled
+    Q, U, A, E = Xu[:n, :], Xu[n:2 * n, :], Xu[2 * n:3 * n, :], Xu[3 * n:, :]
+    su, sa = ca.repmat(s[n:2 * n], 1, 1), ca.repmat(s[2 * n:3 * n], 1, 1)
+    if scheme == "trapezoidal":
+        h = ca.DM(np.diff(times)).T
+        K = X.shape[1] - 1
+        hq = ca.repmat(h, n, 1)
+        dq = ((Q[:, 1:] - Q[:, :-1]) / hq - (U[:, 1:] + U[:, :-1]) / 2) / ca.repmat(su, 1, K)
+        du = ((U[:, 1:] - U[:, :-1]) / hq - (A[:, 1:] + A[:, :-1]) / 2) / ca.repmat(sa, 1, K)
+        names = [f"defect_{v}[{i}]@{k}" for v in ("q", "u") for k in range(K) for i in range(n)]
+        return [ca.vec(dq), ca.vec(du)], names
+    K = (X.shape[1] - 1) // 2
+    k0, km, k1 = slice(0, -2, 2), slice(1, None, 2), slice(2, None, 2)
+    h = ca.repmat(ca.DM(times[2::2] - times[:-2:2]).T, n, 1)
+    q0, qm, q1 = Q[:, k0], Q[:, km], Q[:, k1]
+    u0, um, u1 = U[:, k0], U[:, km], U[:, k1]
+    a0, am, a1 = A[:, k0], A[:, km], A[:, k1]
+    su_k, sa_k = ca.repmat(su, 1, K), ca.repmat(sa, 1, K)
+    mid_q = (qm - (q0 + q1) / 2 - h / 8 * (u0 - u1)) / h / su_k
+    mid_u = (um - (u0 + u1) / 2 - h / 8 * (a0 - a1)) / h / sa_k
+    dq = ((q1 - q0) / h - (u0 + 4 * um + u1) / 6) / su_k
+    du = ((u1 - u0) / h - (a0 + 4 * am + a1) / 6) / sa_k
+    mid_e = E[:, km] - (E[:, k0] + E[:, k1]) / 2
+    parts = [mid_q, mid_u, dq, du, mid_e]
+    labels = ["midpoint_q", "midpoint_u", "defect_q", "defect_u", "midpoint_e"]
+    names = [f"{lab}[{i}]@{k}" for lab, p in zip(labels, parts) for k in range(K) for i in range(p.shape[0])]
+    return [ca.vec(p) for p in parts], names
+
+
+def _bounds(ocp, times, q_ref, u_ref, a_ref, scale):
+    n, na = ocp.model.n, len(ocp.model.actuators)
+    q_lo, q_hi = ocp.q_bounds(times)
+    s_u, s_a = scale[n:2 * n], scale[2 * n:3 * n]
+    u_lo, u_hi = u_ref.min(axis=0) - 3 * s_u, u_ref.max(axis=0) + 3 * s_u
+    a_lo, a_hi = a_ref.min(axis=0) - 3 * s_a, a_ref.max(axis=0) + 3 * s_a
+    M = times.size
+    lo = np.hstack([q_lo, np.tile(u_lo, (M, 1)), np.tile(a_lo, (M, 1)), -np.ones((M, na))])
+    hi = np.hstack([q_hi, np.tile(u_hi, (M, 1)), np.tile(a_hi, (M, 1)), np.ones((M, na))])
+    return (lo / scale).ravel(), (hi / scale).ravel()
+
+
+def _guess(ocp, times, q_ref, u_ref, a_ref, scale):
+    e = np.clip(ocp.guess_excitation(times), -1, 1)
+    return (np.hstack([q_ref, u_ref, a_ref, e]) / scale).ravel()
