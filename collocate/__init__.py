@@ -16,7 +16,15 @@ def __getattr__(name):
         from . import model
 
         return getattr(model, name)
+    if name == "solve":
+        from .solve import solve_problem
+
+        return solve_problem
+    if name == "load_problem":
+        from .problem_file import load_problem
+
+        return load_problem
     raise AttributeError(name)
 
 
-__all__ = ["__version__", "load_model", "Model", "CollocateError", "DataError", "ModelError", "ProblemError"]
+__all__ = ["__version__", "load_model", "Model", "load_problem", "solve", "CollocateError", "DataError", "ModelError", "ProblemError"]

@@ -16,6 +16,7 @@ from .errors import CollocateError
 # command name -> module in collocate.commands (add one line per new command)
 COMMANDS = {
     "model-info": "model_info",
+    "solve": "solve",
     "trial-info": "trial_info",
     "schema": "schema",
     "import-osim": "import_osim",

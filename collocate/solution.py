@@ -116,6 +116,23 @@ class Solution:
             out[f"{name}_peaks_nm"] = {"pre": pre, "post": post, "change_pct": change}
         return out
 
+    def tracking_quality(self) -> dict:
+        """How far the solution is from the trial: joint-angle RMS (deg, hinges), pelvis translation RMS (mm),
+        and each foot's vertical GRF RMS difference (% body weight), over the collocation points."""
+        q_ref = self.setup.ocp.reference(self.times)[0]
+        hinge = [i for i, c in enumerate(self.model.coordinates) if c.kind == "hinge"]
+        slide = [i for i, c in enumerate(self.model.coordinates) if c.kind == "slide"]
+        body_weight = self.setup.problem.mass_kg * GRAVITY
+        feet = self.motion().feet
+        grf = {}
+        for side, sim in feet.items():
+            measured = self.setup.trial.ground_reaction(side, self.times).force[:, 1]
+            grf[side] = float(100 * np.sqrt(np.mean((sim.force[:, 1] - measured) ** 2)) / body_weight)
+        return {"joint_angle_rms_deg": float(np.degrees(np.sqrt(np.mean((self.q - q_ref)[:, hinge] ** 2)))),
+                "translation_rms_mm": float(1000 * np.sqrt(np.mean((self.q - q_ref)[:, slide] ** 2))) if slide else 0.0,
+                "vertical_grf_rms_pct_bw": grf,
+                "vertical_grf_rms_pct_bw_mean": float(np.mean(list(grf.values()))) if grf else float("nan")}
+
     def headline(self) -> str:
         peaks = self.peak_summary()
         kam, kfm = peaks["kam_peaks_nm"], peaks["kfm_peaks_nm"]
@@ -166,6 +183,8 @@ def summary_dict(solution: Solution, log: Path | None = None) -> dict:
         "objective_terms": solution.terms,
         **solution.peak_summary(),
         "kfm_peak_experimental_nm": solution.setup.kfm_peak_nm,
+        "tracking_quality": solution.tracking_quality(),
+        "floor_velocity_m_s": [float(v) for v in solution.floor_velocity],
         "window_s": [solution.setup.start, solution.setup.end],
         "transcription": sizes,
         "build_seconds": solution.build_seconds,

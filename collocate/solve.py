@@ -66,6 +66,15 @@ def trial_kinematics(trial, model: Model, times, problem: Problem):
     return tuple(out)
 
 
+def trial_motion(model: Model, trial, times, problem: Problem):
+    """The trial as an :class:`~collocate.analysis.Motion` on the model's coordinates (absent ones at 0)."""
+    from .analysis import Motion
+
+    q, qd, qdd = trial_kinematics(trial, model, times, problem)
+    feet = {side: trial.ground_reaction(side, times) for side in trial.feet}
+    return Motion(np.asarray(times, float), model.coordinate_names, q, feet, problem.affected_side, qd, qdd)
+
+
 def measured_wrenches(trial, times) -> dict:
     """Measured ground reactions as body wrenches (ground frame) on each foot's calcaneus, on ``times``."""
     wrenches = {}
@@ -167,8 +176,7 @@ def _floor_velocity(problem: Problem, model: Model, trial, times) -> np.ndarray:
     if problem.belt_velocity is None:
         return np.zeros(3)
     if problem.belt_velocity == "auto":
-        motion = analysis.motion_from_trial(trial, times, problem.affected_side)
-        return analysis.belt_velocity(model, motion, problem.event_threshold_n)
+        return analysis.belt_velocity(model, trial_motion(model, trial, times, problem), problem.event_threshold_n)
     return np.asarray(problem.belt_velocity, float)
 
 
@@ -256,3 +264,13 @@ def solve(problem: Problem, output_dir: str | os.PathLike | None = None, *, para
     if verbose:
         print(solution.headline())
     return solution
+
+
+def solve_problem(problem, output_dir=None, overrides=(), **options):
+    """``collocate.solve``: solve a :class:`Problem` or a problem file (path, with optional ``--set``-style
+    ``overrides``); outputs go to ``output_dir`` when given. Returns the :class:`~collocate.solution.Solution`."""
+    if not isinstance(problem, Problem):
+        from .problem_file import load_problem
+
+        problem = load_problem(problem, overrides)
+    return solve(problem, output_dir, **options)

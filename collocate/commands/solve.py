@@ -1,0 +1,30 @@
+"""`collocate solve PROBLEM.yaml [-o DIR] [--set FIELD=VALUE ...]`: solve a problem file and write its outputs."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+HELP = "solve a problem file (YAML) by direct collocation and write states, controls, GRF, knee moments, summary"
+
+
+def add_arguments(parser):
+    parser.add_argument("problem", help="problem file (YAML); see `collocate schema` and docs/problem-files.md")
+    parser.add_argument("-o", "--output", default=None,
+                        help="output folder (default: results/<problem name> beside the working directory)")
+    parser.add_argument("--set", dest="overrides", action="append", default=[], metavar="FIELD=VALUE",
+                        help="override a field, e.g. --set transcription=hermite-simpson (repeatable)")
+    parser.add_argument("--quiet", action="store_true", help="no Ipopt iteration log on the terminal")
+    parser.add_argument("--threads", type=int, default=1,
+                        help="threads for evaluating the per-point kernels (default 1)")
+
+
+def run(args) -> int:
+    from collocate.problem_file import load_problem
+    from collocate.solve import solve
+
+    problem = load_problem(args.problem, args.overrides)
+    out = Path(args.output) if args.output else Path("results") / problem.name
+    solution = solve(problem, out, verbose=not args.quiet, parallel="thread" if args.threads > 1 else "serial",
+                     threads=args.threads)
+    print(f"outputs in {out}")
+    return 0 if solution.success else 1
