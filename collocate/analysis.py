@@ -438,10 +438,11 @@ def _in_plane(force: np.ndarray, normal: np.ndarray) -> np.ndarray:
 
 
 # ---- summaries ------------------------------------------------------------------------------------------
-def knee_moment_summary(model: Model, motion: Motion, side: str, mass_kg: float, height_m: float) -> dict:
+def knee_moment_summary(model: Model, motion: Motion, side: str, mass_kg: float, height_m: float,
+                        threshold_n: float = DEFAULT_THRESHOLD_N) -> dict:
     """First and second peaks of the external KAM and KFM of one motion in N·m, %BW·Ht and N·m/kg."""
     moments = external_knee_moments(model, motion, side)
-    hs, to = stance(motion, side)
+    hs, to = stance(motion, side, threshold_n)
     out = {}
     for key, curve in moments.items():
         values = dict(zip(("first", "second"), peaks(motion.time, curve, hs, to)))
@@ -471,7 +472,7 @@ def summarize(model: Model, motion_pre: Motion, motion_post: Motion, side: str, 
     N·m peaks), ``critical_coordinates`` (over the two motions' windows, each normalised to 101 samples),
     ``step`` and ``lever_arm`` (pre, post, change), ``foot_progression_angle_deg`` (pre, post, change).
     """
-    moments = {k: knee_moment_summary(model, m, side, mass_kg, height_m) for k, m in
+    moments = {k: knee_moment_summary(model, m, side, mass_kg, height_m, threshold_n) for k, m in
                (("pre", motion_pre), ("post", motion_post))}
     out = {"side": side, "mass_kg": mass_kg, "height_m": height_m}
     for key in ("kam", "kfm"):
