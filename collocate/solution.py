@@ -167,7 +167,56 @@ def write_outputs(solution: Solution, out: Path) -> None:
                   name="knee_moments")
     summary = summary_dict(solution, out / "ipopt.log")
     summary["consistency"] = consistency_check(solution)
+    summary["analysis"] = write_reproduction(solution, out)
     (out / "summary.json").write_text(json.dumps(summary, indent=2, default=float))
+
+
+def write_reproduction(solution: Solution, out: Path) -> dict:
+    """Write what reproduces the solve's analyses without the problem file: ``model.xml`` (the MJCF),
+    ``problem.json`` (:func:`~collocate.problem.problem_to_dict`), and the trial over the window on the solution's
+    times (``trial_states.sto``, ``trial_grf.mot``); return :func:`collocate.analysis.summarize` of the trial
+    (pre) vs the solution (post), or ``{"error": ...}`` when the window lacks a gait event it needs."""
+    import dataclasses
+    import shutil
+
+    from .errors import CollocateError
+    from .problem import problem_to_dict
+    from .solve import trial_motion
+
+    model, problem = solution.model, solution.setup.problem
+    if model.xml is not None:
+        (out / "model.xml").write_text(model.xml)
+    else:
+        shutil.copyfile(model.source, out / "model.xml")
+    (out / "problem.json").write_text(json.dumps(problem_to_dict(problem), indent=2))
+    pre = dataclasses.replace(trial_motion(model, solution.setup.trial, solution.times, problem),
+                              belt_velocity=np.asarray(solution.floor_velocity, float))
+    names = list(model.coordinate_names)
+    write_storage(out / "trial_states.sto", _table(pre.time, names + [f"{c}_speed" for c in names],
+                                                   [pre.q, pre.qdot]), name="trial_states")
+    write_storage(out / "trial_grf.mot", grf_table(pre.time, {f: (r.force, r.cop, r.free_moment)
+                                                              for f, r in pre.feet.items()}), name="trial_grf")
+    try:
+        return _analysis(model, pre, solution.motion(), problem)
+    except CollocateError as exc:
+        return {"error": str(exc)}
+
+
+def _analysis(model, pre, post, problem) -> dict:
+    """``analysis.summarize`` at the problem's event threshold; when either motion's affected foot is already
+    loaded above it at the window's first point (a contact model touching early has no heel strike in the
+    window), the threshold is raised for both motions to the next 5 N above that load, and recorded."""
+    import math
+
+    side, threshold = problem.affected_side, problem.event_threshold_n
+    start_load = max(float(m.foot(side).force[0, 1]) for m in (pre, post))
+    used = threshold if start_load <= threshold else 5.0 * math.floor(start_load / 5.0 + 1.0)
+    out = analysis.summarize(model, pre, post, side, problem.height_m, problem.mass_kg, used)
+    out["event_threshold_n"] = used
+    if used != threshold:
+        out["note"] = (f"event threshold raised from {threshold:g} N to {used:g} N: the {side} foot carries "
+                       f"{start_load:.0f} N at the window start")
+    return out
 
 
 def summary_dict(solution: Solution, log: Path | None = None) -> dict:
