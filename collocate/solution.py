@@ -105,12 +105,16 @@ class Solution:
         return {"kam_pre": pre["kam"], "kam_post": post["kam"], "kfm_pre": pre["kfm"], "kfm_post": post["kfm"]}
 
     def peak_summary(self) -> dict:
-        """First/second peaks (N·m) pre and post, and their % changes, over the affected leg's stance."""
+        """First/second peaks (N·m) pre and post, and their % changes, over the affected leg's stance.
+
+        Pre peaks come from the trial's inverse dynamics on a grid ten times finer than the mesh (as the
+        kfm_rule uses), post peaks from the solution at its collocation points."""
         moments = self.knee_moments()
-        hs, to = self.setup.knee_moments_pre["stance"]
+        pre_curves = self.setup.knee_moments_pre
+        hs, to = pre_curves["stance"]
         out = {}
         for name in ("kam", "kfm"):
-            pre = list(analysis.peaks(self.times, moments[f"{name}_pre"], hs, to))
+            pre = list(analysis.peaks(pre_curves["time"], pre_curves[name], hs, to))
             post = list(analysis.peaks(self.times, moments[f"{name}_post"], hs, to))
             change = [100.0 * (b - a) / abs(a) if a else float("nan") for a, b in zip(pre, post)]
             out[f"{name}_peaks_nm"] = {"pre": pre, "post": post, "change_pct": change}

@@ -225,7 +225,7 @@ def run_ipopt(tr: Transcription, options: dict | None = None, log_file: str | os
     if log_file is not None:
         ipopt["output_file"] = os.fspath(log_file)
         ipopt["file_print_level"] = 5
-    solver = ca.nlpsol("solver", "ipopt", tr.nlp, {"ipopt": ipopt, "print_time": print_time})
+    solver = ca.nlpsol("solver", "ipopt", tr.nlp, {**tr.derivatives, "ipopt": ipopt, "print_time": print_time})
     t0 = time.perf_counter()
     sol = solver(x0=tr.x0, lbx=tr.lbx, ubx=tr.ubx, lbg=tr.lbg, ubg=tr.ubg)
     elapsed = time.perf_counter() - t0
@@ -240,8 +240,11 @@ def peak_memory_mb() -> float:
     return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
 
 
-def solve(problem: Problem, output_dir: str | os.PathLike | None = None, *, parallel: str = "serial",
-          threads: int = 1, verbose: bool = True):
+DEFAULT_THREADS = max(1, min(4, os.cpu_count() or 1))
+
+
+def solve(problem: Problem, output_dir: str | os.PathLike | None = None, *, parallel: str = "thread",
+          threads: int = DEFAULT_THREADS, verbose: bool = True):
     """Solve ``problem``; write the outputs to ``output_dir`` when given. Returns a :class:`Solution`."""
     from .solution import Solution, write_outputs
 

@@ -96,6 +96,7 @@ class Transcription:
     constraint_names: list = field(default_factory=list)
     cost_terms: ca.Function | None = None
     build_seconds: float = 0.0
+    derivatives: dict = field(default_factory=dict)  # nlpsol's grad_f, jac_g, hess_lag (exact, assembled)
 
     @property
     def n(self) -> int:
@@ -113,16 +114,19 @@ class Transcription:
 
     def sizes(self) -> dict:
         """Numbers of variables, constraints and nonzeros of the constraint Jacobian and Lagrangian Hessian."""
-        x, g, f = self.nlp["x"], self.nlp["g"], self.nlp["f"]
-        jac = ca.jacobian_sparsity(g, x) if hasattr(ca, "jacobian_sparsity") else ca.jacobian(g, x).sparsity()
-        return {"variables": int(x.numel()), "constraints": int(g.numel()), "jacobian_nonzeros": int(jac.nnz()),
-                "points": int(self.times.size), "intervals": self.ocp.intervals, "scheme": self.ocp.scheme}
+        x, g = self.nlp["x"], self.nlp["g"]
+        sizes = {"variables": int(x.numel()), "constraints": int(g.numel()),
+                 "points": int(self.times.size), "intervals": self.ocp.intervals, "scheme": self.ocp.scheme}
+        if self.derivatives:
+            sizes["jacobian_nonzeros"] = int(self.derivatives["jac_g"].sparsity_out(1).nnz())
+            sizes["hessian_nonzeros"] = int(self.derivatives["hess_lag"].sparsity_out(0).nnz())
+        return sizes
 
     def describe(self) -> str:
         s = self.sizes()
         return (f"{s['scheme']} transcription: {s['intervals']} intervals, {s['points']} collocation points, "
                 f"{s['variables']:,} variables, {s['constraints']:,} equality constraints, "
-                f"{s['jacobian_nonzeros']:,} Jacobian nonzeros")
+                f"{s.get('jacobian_nonzeros', 0):,} Jacobian and {s.get('hessian_nonzeros', 0):,} Hessian nonzeros")
 
 
 def _row_scales(model: Model, mass_kg: float) -> np.ndarray:
@@ -171,8 +175,34 @@ def point_kernel(ocp: TrackingOCP, scale: np.ndarray) -> ca.Function:
     return ca.Function("point", [xs, ref], [rows, tracking, effort], ["x", "ref"], ["dynamics", "tracking", "effort"])
 
 
+def derivative_kernels(kernel: ca.Function) -> dict:
+    """Per-point SX functions for the exact derivatives: dynamics and its Jacobian, cost integrand and its
+    gradient, and the upper triangle of the Hessian of σ·(integrand) + λᵀ·(dynamics)."""
+    xs, ref = ca.SX.sym("x", kernel.size1_in(0)), ca.SX.sym("ref", kernel.size1_in(1))
+    lam, sigma = ca.SX.sym("lam", kernel.size1_out(0)), ca.SX.sym("sigma")
+    dyn, tracking, effort = kernel(xs, ref)
+    integrand = tracking + effort
+    return {
+        "jacobian": ca.Function("point_jacobian", [xs, ref], [dyn, ca.jacobian(dyn, xs)]),
+        "gradient": ca.Function("point_gradient", [xs, ref], [integrand, ca.gradient(integrand, xs)]),
+        "hessian": ca.Function("point_hessian", [xs, ref, lam, sigma],
+                               [ca.triu(ca.hessian(sigma * integrand + ca.dot(lam, dyn), xs)[0])]),
+    }
+
+
+def _map(fn: ca.Function, points: int, parallel: str, threads: int) -> ca.Function:
+    return fn.map(points, "thread", threads) if parallel == "thread" and threads > 1 else fn.map(points)
+
+
+def _block_diagonal(stacked, width: int):
+    """Block-diagonal MX matrix from blocks stood side by side (each ``width`` columns)."""
+    return ca.diagcat(*ca.horzsplit(stacked, width))
+
+
 def transcribe(ocp: TrackingOCP, parallel: str = "serial", threads: int = 1) -> Transcription:
-    """Build the NLP. ``parallel``: how the per-point kernel is mapped ('serial', 'thread' with ``threads``)."""
+    """Build the NLP with hand-assembled exact derivatives: the constraint Jacobian is block-diagonal in the
+    per-point dynamics plus the constant defect rows; the Lagrangian Hessian is block-diagonal per point.
+    ``parallel``: how per-point kernels are mapped over the points ('serial', or 'thread' with ``threads``)."""
     t_start = time.perf_counter()
     model, scheme = ocp.model, ocp.scheme
     n, na = model.n, len(model.actuators)
@@ -182,25 +212,47 @@ def transcribe(ocp: TrackingOCP, parallel: str = "serial", threads: int = 1) -> 
     q_ref, u_ref, a_ref = ocp.reference(times)
     scale = _variable_scales(model, q_ref, u_ref, a_ref, na)
     kernel = point_kernel(ocp, scale)
-    X = ca.MX.sym("X", nx, M)
     grf_ref = (ocp.measured_grf(times).reshape(M, -1, order="F") if ocp.grf_weight
                else np.zeros((M, 3 * len(model.feet))))
     REF = ca.DM(np.hstack([q_ref, u_ref, grf_ref]).T)
-    mapped = kernel.map(M, parallel, threads) if parallel == "thread" else kernel.map(M)
-    dyn, tracking, effort = mapped(X, REF)
-    weights = ca.DM(quadrature_weights(times, scheme))
-    cost_tracking = ca.mtimes(tracking, weights)
-    cost_effort = ca.mtimes(effort, weights)
-    defects, names = _defects(X, scale, n, na, times, scheme)
-    g = ca.vertcat(ca.vec(dyn), *defects)
-    names = [f"dynamics[{model.coordinate_names[i]}]@{k}" for k in range(M) for i in range(n)] + names
+    x = ca.MX.sym("x", nx * M)
+    X = ca.reshape(x, nx, M)
+    weights = quadrature_weights(times, scheme)
+    dyn, tracking, effort = _map(kernel, M, parallel, threads)(X, REF)
+    cost_tracking = ca.mtimes(tracking, ca.DM(weights))
+    cost_effort = ca.mtimes(effort, ca.DM(weights))
+    defects, defect_names = _defects(X, scale, n, na, times, scheme)
+    defects = ca.vertcat(*defects)
+    g = ca.vertcat(ca.vec(dyn), defects)
+    names = [f"dynamics[{model.coordinate_names[i]}]@{k}" for k in range(M) for i in range(n)] + defect_names
+    nlp = {"x": x, "f": cost_tracking + cost_effort, "g": g}
+    derivatives = _derivative_functions(x, X, REF, defects, derivative_kernels(kernel), weights, n, nx, M,
+                                        parallel, threads)
     lbx, ubx = _bounds(ocp, times, q_ref, u_ref, a_ref, scale)
     x0 = _guess(ocp, times, q_ref, u_ref, a_ref, scale)
-    nlp = {"x": ca.vec(X), "f": cost_tracking + cost_effort, "g": g}
-    terms = ca.Function("cost_terms", [nlp["x"]], [cost_tracking, cost_effort], ["x"], ["tracking", "effort"])
+    terms = ca.Function("cost_terms", [x], [cost_tracking, cost_effort], ["x"], ["tracking", "effort"])
     zeros = np.zeros(g.numel())
     return Transcription(ocp, times, nlp, lbx, ubx, x0, zeros, zeros.copy(), scale, names, terms,
-                         time.perf_counter() - t_start)
+                         time.perf_counter() - t_start, derivatives)
+
+
+def _derivative_functions(x, X, REF, defects, kernels, weights, n, nx, M, parallel, threads) -> dict:
+    """CasADi functions in nlpsol's interface: grad_f (f, ∇f), jac_g (g, ∂g/∂x), hess_lag (triu ∇²L)."""
+    p = ca.MX.sym("p", 0)
+    dyn, J = _map(kernels["jacobian"], M, parallel, threads)(X, REF)
+    D = ca.Function("defect_jacobian", [x], [ca.jacobian(defects, x)])(np.zeros(x.numel()))  # constant: linear
+    jac_g = ca.Function("nlp_jac_g", [x, p], [ca.vertcat(ca.vec(dyn), defects),
+                                               ca.vertcat(_block_diagonal(J, nx), ca.sparsify(D))],
+                        ["x", "p"], ["g", "jac_g_x"])
+    L, G = _map(kernels["gradient"], M, parallel, threads)(X, REF)
+    w = ca.DM(weights)
+    grad_f = ca.Function("nlp_grad_f", [x, p], [ca.mtimes(L, w), ca.vec(G * ca.repmat(w.T, nx, 1))],
+                         ["x", "p"], ["f", "grad_f_x"])
+    lam_f, lam_g = ca.MX.sym("lam_f"), ca.MX.sym("lam_g", n * M + defects.numel())
+    H = _map(kernels["hessian"], M, parallel, threads)(X, REF, ca.reshape(lam_g[:n * M], n, M), lam_f * w.T)
+    hess = ca.Function("nlp_hess_l", [x, p, lam_f, lam_g], [_block_diagonal(H, nx)],
+                       ["x", "p", "lam_f", "lam_g"], ["triu_hess_gamma_x_x"])
+    return {"grad_f": grad_f, "jac_g": jac_g, "hess_lag": hess}
 
 
 def _defects(X, scale, n, na, times, scheme):

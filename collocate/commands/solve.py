@@ -14,8 +14,8 @@ def add_arguments(parser):
     parser.add_argument("--set", dest="overrides", action="append", default=[], metavar="FIELD=VALUE",
                         help="override a field, e.g. --set transcription=hermite-simpson (repeatable)")
     parser.add_argument("--quiet", action="store_true", help="no Ipopt iteration log on the terminal")
-    parser.add_argument("--threads", type=int, default=1,
-                        help="threads for evaluating the per-point kernels (default 1)")
+    parser.add_argument("--threads", type=int, default=None,
+                        help="threads for evaluating the per-point kernels (default: the cores, at most 4)")
 
 
 def run(args) -> int:
@@ -24,7 +24,10 @@ def run(args) -> int:
 
     problem = load_problem(args.problem, args.overrides)
     out = Path(args.output) if args.output else Path("results") / problem.name
-    solution = solve(problem, out, verbose=not args.quiet, parallel="thread" if args.threads > 1 else "serial",
-                     threads=args.threads)
+    from collocate.solve import DEFAULT_THREADS
+
+    threads = args.threads or DEFAULT_THREADS
+    solution = solve(problem, out, verbose=not args.quiet, parallel="thread" if threads > 1 else "serial",
+                     threads=threads)
     print(f"outputs in {out}")
     return 0 if solution.success else 1
