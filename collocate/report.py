@@ -1,0 +1,371 @@
+"""Self-contained HTML report of solve output folders, one page per participant (docs/report.md).
+
+A page holds the headline numbers, tables of the knee-moment peaks, step parameters, foot progression angle and
+GRF lever arms (one row per trial plus the participant mean ± SD of :func:`collocate.analysis.participant_table`),
+the consistent critical coordinates, the figures of :mod:`collocate.figures` (PNG), the pre-vs-post animation of
+:mod:`collocate.animation` (GIF), the resolved problem file, solver statistics and the ``mj_inverse``
+consistency check. Every image is embedded as a ``data:`` URI; the page names output folders by their base name
+only (no machine paths). Every number taken from ``summary.json`` sits in an element with ``data-key`` (its
+dotted key), ``data-unit`` (as displayed: values of ``*_m`` keys are shown in cm) and, for participant
+statistics, ``data-stat`` ("mean" / "sd"), so the page can be checked against the files.
+"""
+
+from __future__ import annotations
+
+import base64
+import html
+import json
+import math
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from . import analysis, figures
+from .data import FootReaction, read_storage
+from .errors import DataError
+from .model import load_model
+
+SCALE = {"cm": 100.0}  # displayed unit -> factor from the stored SI value
+PEAK_COLUMNS = [(f"{m}.{p}.{k}_peak_nm", f"{m.upper()} {k} peak {p} (N·m)", "N·m")
+                for m in ("kam", "kfm") for k in ("first", "second") for p in ("pre", "post", "change")]
+PCT_COLUMNS = [(f"{m}.{p}.{k}_peak_pct_bw_ht", f"{m.upper()} {k} peak {p} (%BW·Ht)", "%BW·Ht")
+               for m in ("kam", "kfm") for k in ("first", "second") for p in ("pre", "post")]
+STEP_COLUMNS = [(f"step.{p}.{k}", f"{label} {p} ({unit})", unit)
+                for k, label, unit in (("step_length_m", "step length", "cm"), ("step_width_m", "step width", "cm"),
+                                       ("step_time_s", "step time", "s")) for p in ("pre", "post", "change")]
+FPA_COLUMNS = [(f"foot_progression_angle_deg.{p}", f"FPA {p} (deg, + toe-out)", "deg")
+               for p in ("pre", "post", "change")]
+LEVER_COLUMNS = [(f"lever_arm.{p}.{k}", f"{label} {p} (cm)", "cm")
+                 for k, label in (("frontal_m", "frontal"), ("frontal_abs_m", "frontal |·|"),
+                                  ("sagittal_m", "sagittal"), ("sagittal_abs_m", "sagittal |·|"))
+                 for p in ("pre", "post", "change")]
+
+
+# ---- reading an output folder ---------------------------------------------------------------------------
+@dataclass
+class Result:
+    """One solve output folder: ``name`` (folder base name), ``summary`` (summary.json), ``problem``
+    (problem.json), ``model``, ``pre`` / ``post`` motions (trial over the window / solution), ``moments``
+    (knee_moments.sto) and ``ipopt_log`` (text)."""
+
+    name: str
+    summary: dict
+    problem: dict
+    model: object
+    pre: analysis.Motion
+    post: analysis.Motion
+    moments: object
+    ipopt_log: str
+
+    @property
+    def analysis(self) -> dict:
+        return self.summary.get("analysis") or {}
+
+    @property
+    def threshold_n(self) -> float:
+        return float(self.analysis.get("event_threshold_n", self.problem.get("event_threshold_n", 20.0)))
+
+
+def _need(folder: Path, name: str) -> Path:
+    path = folder / name
+    if not path.is_file():
+        raise DataError(f"{folder.name}: {name} is missing (written by `collocate solve`)", source=str(path))
+    return path
+
+
+def motion_from_files(model, states_path: Path, grf_path: Path, side: str, belt=None) -> analysis.Motion:
+    """A :class:`~collocate.analysis.Motion` from a states file (``<coordinate>``, ``<coordinate>_speed``, rad/m)
+    and a ``ground_force_{r,l}_*`` GRF file (CoP written as 0 while unloaded is read back as nan)."""
+    states, grf = read_storage(states_path), read_storage(grf_path)
+    names = list(model.coordinate_names)
+    q = states.data[:, [states.labels.index(c) for c in names]]
+    qdot = states.data[:, [states.labels.index(f"{c}_speed") for c in names]]
+    feet = {}
+    for foot in analysis.FEET:
+        s = foot[0]
+        cols = [f"ground_force_{s}_v{a}" for a in "xyz"] + [f"ground_force_{s}_p{a}" for a in "xyz"] + \
+               [f"ground_torque_{s}_{a}" for a in "xyz"]
+        if all(c in grf.labels for c in cols):
+            data = grf.data[:, [grf.labels.index(c) for c in cols]]
+            force, cop, moment = data[:, :3], data[:, 3:6].copy(), data[:, 6:]
+            cop[np.abs(force[:, 1]) < 1e-9] = np.nan
+            feet[foot] = FootReaction(foot, grf.time, force, cop, moment)
+    return analysis.Motion(states.time, tuple(names), q, feet, side, qdot,
+                           belt_velocity=None if belt is None else np.asarray(belt, float))
+
+
+def load_result(folder) -> Result:
+    """Read a ``collocate solve`` output folder (needs model.xml, problem.json, trial_states.sto, trial_grf.mot)."""
+    folder = Path(folder)
+    summary = json.loads(_need(folder, "summary.json").read_text())
+    problem = json.loads(_need(folder, "problem.json").read_text())
+    model = load_model(_need(folder, "model.xml").read_text())
+    side, belt = problem["affected_side"], summary.get("floor_velocity_m_s")
+    pre = motion_from_files(model, _need(folder, "trial_states.sto"), _need(folder, "trial_grf.mot"), side, belt)
+    post = motion_from_files(model, _need(folder, "states.sto"), _need(folder, "grf.mot"), side, belt)
+    log = folder / "ipopt.log"
+    return Result(folder.resolve().name, summary, problem, model, pre, post,
+                  read_storage(_need(folder, "knee_moments.sto")), log.read_text(errors="replace") if log.is_file()
+                  else "")
+
+
+def participant_key(result: Result) -> str:
+    """The participant a result belongs to: model file, mass, height and affected side of its problem."""
+    p = result.problem
+    return f"{Path(p['model']).stem}, {p['mass_kg']:g} kg, {p['height_m']:g} m, {p['affected_side']} leg"
+
+
+def group_by_participant(results) -> dict:
+    groups: dict = {}
+    for r in results:
+        groups.setdefault(participant_key(r), []).append(r)
+    return groups
+
+
+# ---- small HTML helpers -------------------------------------------------------------------------------------
+def _e(text) -> str:
+    return html.escape(str(text), quote=True)
+
+
+def _get(tree: dict, key: str):
+    for part in key.split("."):
+        if not isinstance(tree, dict) or part not in tree:
+            return None
+        tree = tree[part]
+    return tree
+
+
+def _fmt(value, unit: str, digits: int = 2) -> str:
+    if value is None or (isinstance(value, float) and not math.isfinite(value)):
+        return "–"
+    return f"{value * SCALE.get(unit, 1.0):.{digits}f}"
+
+
+def number(value, key: str, unit: str, stat: str | None = None, trial: str | None = None) -> str:
+    """A ``<span>`` holding one displayed number with its data-key / data-unit (/ data-stat / data-trial)."""
+    attrs = f' data-key="{_e(key)}" data-unit="{_e(unit)}"'
+    attrs += f' data-stat="{stat}"' if stat else ""
+    attrs += f' data-trial="{_e(trial)}"' if trial else ""
+    return f"<span class='num'{attrs}>{_fmt(value, unit)}</span>"
+
+
+def image(data: bytes, mime: str, alt: str, kind: str) -> str:
+    encoded = base64.b64encode(data).decode("ascii")
+    return f"<img class='{kind}' alt='{_e(alt)}' data-kind='{kind}' src='data:{mime};base64,{encoded}'>"
+
+
+def _section(title: str, body: str, anchor: str) -> str:
+    return f"<section id='{anchor}'><h2>{_e(title)}</h2>\n{body}\n</section>"
+
+
+# ---- tables -------------------------------------------------------------------------------------------------
+def metric_table(results, columns, stats: dict, caption: str) -> str:
+    """Rows: one per trial (values of summary.json ``analysis.<key>``), then the participant mean and SD."""
+    head = "".join(f"<th>{_e(label)}</th>" for _, label, _ in columns)
+    rows = []
+    for r in results:
+        cells = "".join(f"<td>{number(_get(r.analysis, k), 'analysis.' + k, u, trial=r.name)}</td>"
+                        for k, _, u in columns)
+        rows.append(f"<tr><th>{_e(r.name)}</th>{cells}</tr>")
+    for stat in ("mean", "sd"):
+        cells = "".join(f"<td>{number(stats.get(k, {}).get(stat), k, u, stat=stat)}</td>" for k, _, u in columns)
+        rows.append(f"<tr class='stat'><th>participant {stat} (n={len(results)})</th>{cells}</tr>")
+    return (f"<table><caption>{_e(caption)}</caption><thead><tr><th>trial</th>{head}</tr></thead>"
+            f"<tbody>{''.join(rows)}</tbody></table>")
+
+
+def participant_stats(results) -> tuple[dict, list]:
+    """({metric: {"mean", "sd", "n"}}, consistent critical coordinates) of the trials' analyses."""
+    table = analysis.participant_table([r.analysis for r in results if "kam" in r.analysis])
+    stats = {row["metric"]: row for row in table if "mean" in row}
+    return stats, table[-1]["names"] if table else []
+
+
+def headline(results, stats: dict) -> str:
+    """The page's headline: KAM / KFM peaks pre → post, frontal lever-arm change, step-width change."""
+    mean = lambda k, u: number(stats.get(k, {}).get("mean"), k, u, stat="mean")  # noqa: E731
+    items = []
+    for m, name in (("kam", "External knee adduction moment (KAM)"), ("kfm", "External knee flexion moment (KFM)")):
+        for k in ("first", "second"):
+            items.append(f"<li>{name}, {k} peak: {mean(f'{m}.pre.{k}_peak_nm', 'N·m')} → "
+                         f"{mean(f'{m}.post.{k}_peak_nm', 'N·m')} N·m "
+                         f"(change {mean(f'{m}.change_percent.{k}', '%')} %)</li>")
+    items.append(f"<li>Frontal-plane GRF lever arm about the knee (mean |·| over stance): "
+                 f"{mean('lever_arm.pre.frontal_abs_m', 'cm')} → {mean('lever_arm.post.frontal_abs_m', 'cm')} cm "
+                 f"(change {mean('lever_arm.change.frontal_abs_m', 'cm')} cm)</li>")
+    items.append(f"<li>Step width: {mean('step.pre.step_width_m', 'cm')} → {mean('step.post.step_width_m', 'cm')} cm "
+                 f"(change {mean('step.change.step_width_m', 'cm')} cm)</li>")
+    return (f"<p>Means over {len(results)} trial(s); pre = the trial's inverse dynamics over the window, post = "
+            f"the simulation.</p><ul class='headline'>{''.join(items)}</ul>")
+
+
+def critical_section(results, consistent: list) -> str:
+    names = lambda r: ", ".join(_get(r.analysis, "critical_coordinates.critical") or [])  # noqa: E731
+    rows = "".join(f"<tr><th>{_e(r.name)}</th><td>{_e(names(r))}</td>"
+                   f"<td>{_fmt(_get(r.analysis, 'critical_coordinates.threshold_deg'), 'deg')}</td></tr>"
+                   for r in results)
+    return (f"<p>Consistent critical coordinates (critical in ≥ 80 % of the trials): "
+            f"<strong class='consistent'>{_e(', '.join(consistent) or 'none')}</strong></p>"
+            f"<table><thead><tr><th>trial</th><th>critical coordinates</th><th>threshold (deg)</th></tr></thead>"
+            f"<tbody>{rows}</tbody></table>")
+
+
+# ---- figures and animations -----------------------------------------------------------------------------------
+def _stance_curves(results, unit_suffix: str = "_pct_bwht") -> tuple:
+    """(% stance, kam, kfm) with ``{"pre": [...], "post": [...]}`` curves of knee_moments.sto per trial."""
+    kam, kfm = {"pre": [], "post": []}, {"pre": [], "post": []}
+    percent = None
+    for r in results:
+        for phase, motion in (("pre", r.pre), ("post", r.post)):
+            for key, store in (("kam", kam), ("kfm", kfm)):
+                column = r.moments.data[:, r.moments.labels.index(f"{key}_{phase}{unit_suffix}")]
+                curve = np.interp(motion.time, r.moments.time, column)
+                percent, values = analysis.over_stance(motion, curve, r.pre.side, threshold_n=r.threshold_n)
+                store[phase].append(values)
+    return percent, kam, kfm
+
+
+def figure_images(results) -> list:
+    """[(title, PNG bytes)] of the knee-moment curves, coordinate changes, step parameters, lever arms."""
+    analysed = [r for r in results if "kam" in r.analysis]
+    if not analysed:
+        return []
+    percent, kam, kfm = _stance_curves(analysed)
+    deltas = [r.analysis["critical_coordinates"]["delta_deg"] for r in analysed]
+    names = list(deltas[0])
+    stack = np.array([[d[n] for n in names] for d in deltas])
+    sd = stack.std(axis=0, ddof=1) if len(deltas) > 1 else None
+    _, consistent = participant_stats(analysed)
+    threshold = float(np.mean([r.analysis["critical_coordinates"]["threshold_deg"] for r in analysed]))
+    summaries = [r.analysis for r in analysed]
+    return [("External knee moments over stance (%BW·Ht)", figures.to_png(figures.knee_moments_figure(
+                percent, kam, kfm, "%BW·Ht"))),
+            ("Mean coordinate change post − pre (deg)", figures.to_png(figures.coordinate_changes_figure(
+                dict(zip(names, stack.mean(axis=0))), consistent, threshold,
+                None if sd is None else dict(zip(names, sd))))),
+            ("Step parameters", figures.to_png(figures.step_parameters_figure(summaries))),
+            ("GRF lever arms about the knee (cm)", figures.to_png(figures.lever_arms_figure(summaries)))]
+
+
+def animation_html(result: Result, renderer: str) -> str:
+    from .animation import animate
+
+    anim = animate(result.model, result.pre, result.post, result.pre.side, renderer=renderer)
+    alt = f"{result.name}: pre (trial) vs post (simulation), sagittal and frontal views"
+    return (f"<figure>{image(anim.data, 'image/gif', alt, 'animation')}<figcaption>{_e(result.name)}: "
+            f"{anim.frames} frames over {anim.span_s:.3f} s, {anim.frame_ms} ms per frame, "
+            f"{anim.size[0]}×{anim.size[1]} px. Renderer: <span class='renderer' data-renderer='{anim.renderer}'>"
+            f"{_e(anim.note)}</span></figcaption></figure>")
+
+
+# ---- solver, consistency, problem ----------------------------------------------------------------------------
+IPOPT_LINES = ("Number of Iterations", "Objective", "Constraint violation", "Overall NLP error",
+               "Total seconds in IPOPT", "EXIT:")
+
+
+def solver_section(results) -> str:
+    keys = [("iterations", "iterations", ""), ("objective", "objective", ""),
+            ("objective_terms.tracking", "tracking term", ""), ("objective_terms.effort", "effort term", ""),
+            ("build_seconds", "build (s)", "s"), ("solve_seconds", "solve (s)", "s"),
+            ("peak_memory_mb", "peak memory (MB)", "MB"), ("transcription.variables", "variables", ""),
+            ("transcription.constraints", "constraints", ""), ("transcription.intervals", "intervals", ""),
+            ("tracking_quality.joint_angle_rms_deg", "joint-angle RMS (deg)", "deg"),
+            ("tracking_quality.vertical_grf_rms_pct_bw_mean", "vertical GRF RMS (%BW)", "%BW")]
+    head = "".join(f"<th>{_e(label)}</th>" for _, label, _ in keys)
+    status = lambda s: (f"{s.get('status')} ({s.get('solver_status')}), "  # noqa: E731
+                        f"{s.get('transcription', {}).get('scheme')}")
+    rows = "".join(f"<tr><th>{_e(r.name)}</th><td>{_e(status(r.summary))}</td>"
+                   + "".join(f"<td>{number(_get(r.summary, k), k, u, trial=r.name)}</td>" for k, _, u in keys)
+                   + "</tr>" for r in results)
+    logs = "".join(f"<details><summary>{_e(r.name)}: Ipopt summary</summary><pre>{_e(_ipopt_summary(r.ipopt_log))}"
+                   f"</pre></details>" for r in results)
+    versions = _e(json.dumps(results[0].summary.get("versions", {})))
+    return (f"<table><thead><tr><th>trial</th><th>status, scheme</th>{head}</tr></thead><tbody>{rows}</tbody>"
+            f"</table>{logs}<p>Versions: <code>{versions}</code></p>")
+
+
+def _ipopt_summary(log: str) -> str:
+    return "\n".join(line for line in log.splitlines() if line.startswith(IPOPT_LINES)) or "(no ipopt.log)"
+
+
+def consistency_section(results) -> str:
+    cols = [(f"{where}.{k}", f"{where} {label}", unit) for where in ("mesh", "midpoint")
+            for k, label, unit in (("pelvis_force_rms_n", "pelvis force RMS (N)", "N"),
+                                   ("pelvis_force_max_n", "pelvis force max (N)", "N"),
+                                   ("pelvis_moment_rms_nm", "pelvis moment RMS (N·m)", "N·m"),
+                                   ("pelvis_moment_max_nm", "pelvis moment max (N·m)", "N·m"))]
+    head = "".join(f"<th>{_e(label)}</th>" for _, label, _ in cols)
+    rows = "".join(f"<tr><th>{_e(r.name)}</th>" + "".join(
+        f"<td>{_sci(_get(r.summary, 'consistency.' + k), 'consistency.' + k, u, r.name)}</td>" for k, _, u in cols)
+        + "</tr>" for r in results)
+    method = _e(_get(results[0].summary, "consistency.method") or "")
+    return (f"<p>Independent check with MuJoCo's own inverse dynamics: {method}. Residual force/moment the model "
+            f"would need at the pelvis, at mesh points (≈ constraint tolerance) and midway between collocation "
+            f"points (discretization error).</p><table><thead><tr><th>trial</th>{head}</tr></thead>"
+            f"<tbody>{rows}</tbody></table>")
+
+
+def _sci(value, key, unit, trial) -> str:
+    text = "–" if value is None else f"{value:.3g}"
+    return f"<span class='num' data-key='{_e(key)}' data-unit='{_e(unit)}' data-trial='{_e(trial)}'>{text}</span>"
+
+
+def problem_section(results) -> str:
+    return "".join(f"<details{' open' if k == 0 else ''}><summary>{_e(r.name)}: resolved problem "
+                   f"(problem.json; paths relative to the problem file {_e(r.problem.get('problem_file'))})"
+                   f"</summary><pre class='problem'>{_e(json.dumps(r.problem, indent=2))}</pre></details>"
+                   for k, r in enumerate(results))
+
+
+# ---- the page -----------------------------------------------------------------------------------------------
+STYLE = """body{font-family:DejaVu Sans,Arial,sans-serif;max-width:1150px;margin:1.5em auto;color:#222}
+table{border-collapse:collapse;margin:0.6em 0;font-size:12px}th,td{border:1px solid #ccc;padding:3px 6px}
+td{text-align:right}tr.stat{background:#f3f3f3}caption{text-align:left;font-weight:bold}
+img.figure{max-width:100%;display:block;margin:0.4em 0}pre{background:#f7f7f7;padding:6px;font-size:11px;
+overflow:auto;max-height:30em}ul.headline li{margin:0.2em 0}.note{color:#8a4b00}"""
+
+
+def _notes(results) -> str:
+    notes = [f"{r.name}: {r.analysis['note']}" for r in results if r.analysis.get("note")]
+    notes += [f"{r.name}: analysis failed: {r.analysis['error']}" for r in results if r.analysis.get("error")]
+    return "".join(f"<p class='note'>{_e(n)}</p>" for n in notes)
+
+
+def build_page(participant: str, results, renderer: str = "auto") -> str:
+    """The HTML page (text) of one participant's results."""
+    stats, consistent = participant_stats(results)
+    figs = "".join(f"<figure>{image(png, 'image/png', title, 'figure')}<figcaption>{_e(title)}</figcaption></figure>"
+                   for title, png in figure_images(results))
+    sections = [
+        _section("Headline", headline(results, stats) + _notes(results), "headline"),
+        _section("Knee-moment peaks", metric_table(results, PEAK_COLUMNS, stats, "External knee moments, N·m")
+                 + metric_table(results, PCT_COLUMNS, stats, "External knee moments, %BW·Ht"), "peaks"),
+        _section("Step parameters and foot progression", metric_table(results, STEP_COLUMNS, stats, "Step")
+                 + metric_table(results, FPA_COLUMNS, stats, "Foot progression angle"), "steps"),
+        _section("GRF lever arms about the knee", metric_table(results, LEVER_COLUMNS, stats,
+                 "Frontal: + = line of action medial of the knee; sagittal: + = posterior"), "lever"),
+        _section("Critical coordinates", critical_section(results, consistent), "critical"),
+        _section("Figures", figs, "figures"),
+        _section("Animation", "".join(animation_html(r, renderer) for r in results), "animation"),
+        _section("Solver statistics", solver_section(results), "solver"),
+        _section("Consistency check", consistency_section(results), "consistency"),
+        _section("Problem", problem_section(results), "problem")]
+    return (f"<!DOCTYPE html><html lang='en'><head><meta charset='utf-8'><title>collocate report: "
+            f"{_e(participant)}</title><style>{STYLE}</style></head><body><h1>collocate report</h1>"
+            f"<p>Participant: <strong class='participant'>{_e(participant)}</strong>; trials: "
+            f"{_e(', '.join(r.name for r in results))}</p>{''.join(sections)}</body></html>\n")
+
+
+def write_reports(folders, output, renderer: str = "auto") -> list:
+    """Write one page per participant of the output ``folders``; ``output`` is the page (one participant) or the
+    stem of ``<stem>-<k>.html`` pages (several). Returns the pages written."""
+    groups = group_by_participant([load_result(f) for f in folders])
+    output = Path(output)
+    pages = []
+    for k, (participant, results) in enumerate(groups.items(), start=1):
+        page = output if len(groups) == 1 else output.with_name(f"{output.stem}-{k}{output.suffix or '.html'}")
+        page.parent.mkdir(parents=True, exist_ok=True)
+        page.write_text(build_page(participant, results, renderer), encoding="utf-8")
+        pages.append(page)
+    return pages

@@ -1,0 +1,224 @@
+"""`collocate report` on real solves: two stances of the RCNL knee-OA trial (issue 5's problem file, 20 ms mesh).
+
+The HTML is parsed with :mod:`html.parser`; every image is decoded from its data URI and opened with Pillow; each
+number is compared with ``summary.json`` read here, participant mean ± SD recomputed here with numpy.
+"""
+
+from __future__ import annotations
+
+import base64
+import io
+import json
+import math
+import os
+import shutil
+import subprocess
+from html.parser import HTMLParser
+from pathlib import Path
+
+import numpy as np
+import pytest
+from PIL import Image
+
+from collocate import cli
+
+ROOT = Path(__file__).resolve().parents[1]
+PROBLEM = ROOT / "problems" / "gupta2022_kam_reduction.yaml"
+SCRIPT = ROOT / "tools" / "check_report_chromium.sh"
+STANCES = (0, 1)
+CM = {"cm": 100.0}
+
+
+class Page(HTMLParser):
+    """Images (attrs), numbers (attrs + text) and the text of elements with a class of interest."""
+
+    def __init__(self, text: str):
+        super().__init__()
+        self.images, self.numbers, self.classes = [], [], {}
+        self._open = []
+        self.feed(text)
+
+    def handle_starttag(self, tag, attrs):
+        attrs = dict(attrs)
+        if tag == "img":
+            self.images.append(attrs)
+        elif tag in ("span", "strong"):
+            self._open.append((attrs, []))
+
+    def handle_data(self, data):
+        for _, parts in self._open:
+            parts.append(data)
+
+    def handle_endtag(self, tag):
+        if tag in ("span", "strong") and self._open:
+            attrs, parts = self._open.pop()
+            text = "".join(parts)
+            if "data-key" in attrs:
+                self.numbers.append((attrs, text))
+            if attrs.get("class"):
+                self.classes.setdefault(attrs["class"], []).append((attrs, text))
+
+
+@pytest.fixture(scope="session")
+def solved(tmp_path_factory, shared_data):
+    """Two solve output folders (stances 0 and 1 of the trial), each solved once."""
+    from collocate.problem_file import load_problem
+    from collocate.solve import solve
+
+    root = tmp_path_factory.mktemp("report")
+    folders = []
+    for stance in STANCES:
+        problem = load_problem(PROBLEM, ["mesh.interval_s=0.02", f"window.stance={stance}"])
+        folder = root / f"stance{stance}"
+        solve(problem, folder, verbose=False)
+        folders.append(folder)
+    return folders
+
+
+@pytest.fixture(scope="session")
+def report(solved):
+    """The page written by `collocate report DIR DIR -o report.html` (renderer auto), and its parse."""
+    page = solved[0].parent / "report.html"
+    assert cli.main(["report", *map(str, solved), "-o", str(page)]) == 0
+    text = page.read_text(encoding="utf-8")
+    return page, text, Page(text)
+
+
+def summaries(folders) -> dict:
+    return {f.name: json.loads((f / "summary.json").read_text()) for f in folders}
+
+
+def leaf(tree, key: str):
+    for part in key.split("."):
+        tree = tree[part]
+    return tree
+
+
+def decode(src: str) -> tuple[str, bytes]:
+    head, data = src.split(",", 1)
+    assert head.startswith("data:image/") and head.endswith(";base64"), head[:40]
+    return head[len("data:"):-len(";base64")], base64.b64decode(data, validate=True)
+
+
+# ---- what the solve writes -------------------------------------------------------------------------------
+def test_solve_writes_model_problem_trial_and_analysis(solved):
+    from collocate.model import load_model
+
+    for folder in solved:
+        for name in ("model.xml", "problem.json", "trial_states.sto", "trial_grf.mot"):
+            assert (folder / name).is_file(), name
+        model = load_model((folder / "model.xml").read_text())
+        assert "knee_adduction_r" in model.coordinate_names
+        problem = json.loads((folder / "problem.json").read_text())
+        assert not any(os.path.isabs(problem[k]) for k in ("model", "ik", "grf"))
+        analysis = json.loads((folder / "summary.json").read_text())["analysis"]
+        assert "error" not in analysis, analysis
+        assert analysis["kam"]["pre"]["first_peak_nm"] > 0 and analysis["step"]["pre"]["step_width_m"] > 0
+
+
+# ---- the page ---------------------------------------------------------------------------------------------
+def test_every_figure_and_the_animations_are_embedded(report, solved):
+    _, _, page = report
+    kinds = {}
+    for attrs in page.images:
+        mime, data = decode(attrs["src"])
+        image = Image.open(io.BytesIO(data))
+        image.load()
+        kinds.setdefault(attrs["data-kind"], []).append((mime, image, data))
+    figures, animations = kinds["figure"], kinds["animation"]
+    assert len(figures) == 4  # knee moments, coordinate changes, step parameters, lever arms
+    for mime, image, data in figures:
+        assert mime == "image/png" and data.startswith(b"\x89PNG\r\n\x1a\n") and image.format == "PNG"
+        assert image.width > 300 and image.height > 200
+    assert len(animations) == len(solved)  # one per trial
+    for mime, image, data in animations:
+        assert mime == "image/gif" and data[:6] in (b"GIF87a", b"GIF89a") and image.format == "GIF"
+        assert 10 <= image.n_frames <= 60 and image.width <= 480 and image.height <= 480
+        image.seek(image.n_frames - 1)  # every frame decodes
+    renderers = [a.get("data-renderer") for a, _ in page.classes["renderer"]]
+    assert len(renderers) == len(solved) and set(renderers) <= {"mujoco", "matplotlib"}
+
+
+def test_numbers_match_summary_json(report, solved):
+    _, _, page = report
+    stored = summaries(solved)
+    trial_values, stats_checked = 0, set()
+    for attrs, text in page.numbers:
+        scale = CM.get(attrs["data-unit"], 1.0)
+        if "data-trial" in attrs:
+            value = leaf(stored[attrs["data-trial"]], attrs["data-key"])
+            expected = None if value is None else scale * value
+            trial_values += 1
+        else:
+            values = np.array([leaf(s["analysis"], attrs["data-key"]) for s in stored.values()], float) * scale
+            expected = values.mean() if attrs["data-stat"] == "mean" else values.std(ddof=1)
+            stats_checked.add((attrs["data-key"], attrs["data-stat"]))
+        if expected is None or not math.isfinite(expected):
+            assert text == "–"
+        elif "e" in text or attrs["data-key"].startswith("consistency."):
+            assert float(text) == pytest.approx(expected, rel=5e-3, abs=1e-12)
+        else:
+            decimals = len(text.split(".")[1]) if "." in text else 0
+            assert abs(float(text) - expected) <= 0.5 * 10 ** -decimals + 1e-9, (attrs, text, expected)
+    assert trial_values > 100
+    for key in ("kam.pre.first_peak_nm", "kam.post.first_peak_nm", "kam.pre.second_peak_nm",
+                "kam.post.second_peak_nm", "kfm.pre.first_peak_nm", "kfm.post.first_peak_nm",
+                "lever_arm.change.frontal_abs_m", "step.change.step_width_m"):
+        assert (key, "mean") in stats_checked and (key, "sd") in stats_checked, key
+
+
+def test_headline_lists_peaks_lever_arm_and_step_width(report):
+    _, text, page = report
+    headline = text.split("<section id='headline'>", 1)[1].split("</section>", 1)[0]
+    keys = {a["data-key"] for a, _ in Page(headline).numbers}
+    assert {"kam.pre.first_peak_nm", "kam.post.first_peak_nm", "kam.pre.second_peak_nm", "kam.post.second_peak_nm",
+            "kfm.pre.first_peak_nm", "kfm.post.first_peak_nm", "lever_arm.change.frontal_abs_m",
+            "step.change.step_width_m"} <= keys
+    assert "Frontal-plane GRF lever arm" in headline and "Step width" in headline
+
+
+def test_consistent_critical_coordinates(report, solved):
+    _, _, page = report
+    sets = [set(s["analysis"]["critical_coordinates"]["critical"]) for s in summaries(solved).values()]
+    needed = math.ceil(0.8 * len(sets))
+    expected = {n for n in set.union(*sets) if sum(n in s for s in sets) >= needed}
+    shown = page.classes["consistent"][0][1]
+    assert set(shown.split(", ")) - {"none"} == expected
+
+
+def test_self_contained_without_machine_paths(report, solved):
+    _, text, _ = report
+    assert "<script" not in text and "<link" not in text
+    assert "src='http" not in text and 'src="http' not in text and "src='file:" not in text
+    for path in (str(solved[0].parent), str(ROOT), str(ROOT.parent), os.path.expanduser("~")):
+        assert path not in text, path
+    for section in ("peaks", "steps", "lever", "critical", "figures", "animation", "solver", "consistency",
+                    "problem"):
+        assert f"<section id='{section}'>" in text
+
+
+def test_stick_figure_fallback_without_opengl(solved, monkeypatch):
+    """With no usable OpenGL backend the animation falls back to matplotlib and says why."""
+    from collocate.animation import animate
+    from collocate.report import load_result
+
+    monkeypatch.setenv("MUJOCO_GL", "no-such-backend")
+    result = load_result(solved[0])
+    anim = animate(result.model, result.pre, result.post, "right", renderer="auto", frames=8)
+    assert anim.renderer == "matplotlib" and "failed" in anim.note
+    image = Image.open(io.BytesIO(anim.data))
+    assert image.format == "GIF" and image.n_frames == 8 and image.size == (480, 270)
+    with pytest.raises(RuntimeError):
+        animate(result.model, result.pre, result.post, "right", renderer="mujoco", frames=2)
+
+
+@pytest.mark.skipif(shutil.which("chromium") is None, reason="chromium (Debian package) is not installed")
+def test_report_renders_in_headless_chromium(report):
+    page, _, _ = report
+    shot = page.with_suffix(".png")
+    done = subprocess.run(["bash", str(SCRIPT), str(page), str(shot), "1200x2000"], capture_output=True,
+                          text=True, timeout=180)
+    assert done.returncode == 0, done.stderr
+    image = np.asarray(Image.open(shot).convert("L"), float)
+    assert image.shape == (2000, 1200)
+    assert image.std() > 10  # text, tables and figures, not a blank page
