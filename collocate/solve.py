@@ -15,7 +15,7 @@ import casadi as ca
 import numpy as np
 
 
-from .model import Model, load_model, point_load
+from .model import Model, load_model
 from .problem import Problem
 from .transcription import Transcription, TrackingOCP, collocation_times, transcribe
 
@@ -76,14 +76,14 @@ def trial_motion(model: Model, trial, times, problem: Problem):
 
 
 def measured_wrenches(trial, times) -> dict:
-    """Measured ground reactions as body wrenches (ground frame) on each foot's calcaneus, on ``times``."""
-    wrenches = {}
-    for side, body in FOOT_BODY.items():
-        if side not in trial.feet:
-            continue
-        r = trial.ground_reaction(side, times)
-        wrenches[body] = point_load(np.nan_to_num(r.cop), r.force, r.free_moment)
-    return wrenches
+    """Measured ground reactions as body wrenches (ground frame) on each foot's calcaneus, on ``times``: force
+    at the CoP plus free moment, zero while the foot is unloaded (CoP undefined)."""
+    from .analysis import Motion, foot_wrenches
+
+    times = np.asarray(times, float)
+    feet = {side: trial.ground_reaction(side, times) for side in trial.feet}
+    side = next(iter(feet))
+    return foot_wrenches(Motion(times, (), np.zeros((len(times), 0)), feet, side))
 
 
 def inverse_dynamics_of_trial(model: Model, trial, times, problem: Problem) -> np.ndarray:

@@ -32,14 +32,18 @@ def uniform_step(time: np.ndarray, source=None, rtol: float = 1e-3) -> float:
 
 def lowpass(time: np.ndarray, values: np.ndarray, cutoff_hz: float = DEFAULT_CUTOFF_HZ,
             order: int = DEFAULT_ORDER, source=None) -> np.ndarray:
-    """Zero-lag Butterworth low-pass of ``values`` (N, ...) along time (s); ``order`` as given to ``butter``."""
+    """Zero-lag Butterworth low-pass of ``values`` (N, ...) along time (s); ``order`` as given to ``butter``.
+
+    The record is padded by an odd reflection of half its length at each end (as OpenSim's tools do), so the
+    filter's start-up transient stays outside the data even at 1000 Hz.
+    """
     fs = 1.0 / uniform_step(time, source)
     if not 0 < cutoff_hz < fs / 2:
         raise DataError(f"cutoff {cutoff_hz} Hz must lie in (0, {fs / 2:g}) Hz (half the sampling rate)", source=source)
     b, a = signal.butter(order, cutoff_hz, btype="low", fs=fs)
     values = np.asarray(values, float)
-    padlen = min(3 * max(len(a), len(b)), len(values) - 1)
-    return signal.filtfilt(b, a, values, axis=0, padlen=padlen)
+    padlen = min(max(3 * max(len(a), len(b)), len(values) // 2), len(values) - 1)
+    return signal.filtfilt(b, a, values, axis=0, padtype="odd", padlen=padlen)
 
 
 def _check_inside(time, new_time, source):
