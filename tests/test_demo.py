@@ -1,0 +1,120 @@
+"""`collocate demo`: one run (session fixture, in a temporary folder), checked against independent references.
+
+* The synthetic GRF is dynamically consistent with the synthetic kinematics: inverse dynamics of the written IK
+  file with the written GRF file applied (read back through ``load_trial``, the path real data take) leaves small
+  pelvis residual forces. The synthesis never computed this (it solved the implicit dynamics at its own mesh
+  points with its own accelerations), so the check can fail.
+* The written trial has one complete right stance inside the data, as real data must for the KAM window.
+* The KAM solve succeeded, lowered both KAM peaks, and wrote its outputs; the run took less than the budget.
+* No path under ``../shared`` was opened, and the problem file names no machine-absolute path.
+"""
+
+from __future__ import annotations
+
+import builtins
+import io
+import json
+import os
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from collocate import demo
+from collocate.data import load_trial
+from collocate.problem_file import load_problem
+from collocate.solve import inverse_dynamics_of_trial
+from collocate.transcription import GRAVITY
+
+SHARED = (Path(__file__).resolve().parents[2] / "shared").as_posix()
+BUDGET_S = 300.0  # s: loose on purpose (CI machines vary); the target on a 2-core machine is 120 s
+
+
+@pytest.fixture(scope="session")
+def demo_run(tmp_path_factory):
+    """Run the demo once, recording every file opened (builtins.open and io.open)."""
+    folder = tmp_path_factory.mktemp("demo") / "collocate-demo"
+    opened, real_open = [], builtins.open
+
+    def recording_open(file, *args, **kwargs):
+        if isinstance(file, (str, os.PathLike)):
+            opened.append(os.path.abspath(os.fspath(file)))
+        return real_open(file, *args, **kwargs)
+
+    mp = pytest.MonkeyPatch()
+    mp.setattr(builtins, "open", recording_open)
+    mp.setattr(io, "open", recording_open)
+    t0 = time.perf_counter()
+    try:
+        result = demo.run_demo(folder, verbose=False)
+    finally:
+        mp.undo()
+    elapsed = time.perf_counter() - t0
+    print(f"\ncollocate demo: {elapsed:.1f} s\n{demo.headline(result)}")
+    return result, opened, elapsed
+
+
+def _trial(folder: Path):
+    problem = load_problem(folder / demo.PROBLEM_FILE)
+    trial = load_trial(folder / demo.IK_FILE, folder / demo.GRF_FILE, external_loads=folder / demo.LOADS_FILE,
+                       mass_kg=problem.mass_kg)
+    return problem, trial
+
+
+def test_synthetic_grf_is_consistent_with_synthetic_kinematics(demo_run):
+    result, _, _ = demo_run
+    problem, trial = _trial(result.folder)
+    model = result.solution.model
+    t0, t1 = trial.span
+    times = np.arange(t0 + 0.02, t1 - 0.02, 0.005)  # away from the spline ends
+    tau = inverse_dynamics_of_trial(model, trial, times, problem)
+    body_weight = problem.mass_kg * GRAVITY
+    forces = [model.coordinate_index(c) for c in ("pelvis_tx", "pelvis_ty", "pelvis_tz")]
+    rms_pct = 100 * np.sqrt(np.mean(tau[:, forces] ** 2, axis=0)) / body_weight
+    assert np.all(rms_pct < 2.0), f"pelvis residual force RMS {rms_pct} % BW"
+
+
+def test_synthetic_trial_has_one_complete_right_stance(demo_run):
+    result, _, _ = demo_run
+    _, trial = _trial(result.folder)
+    stances = trial.events("right", 20.0).stances()
+    assert len(stances) == 1
+    hs, to = stances[0]
+    assert trial.span[0] + 0.05 <= hs and to + 0.04 <= trial.span[1]
+    assert 0.5 < to - hs < 0.9  # s: stance of walking at ~1.2 m/s
+    peak_bw = trial.peak_vertical_n("right") / trial.body_weight_n
+    assert 0.9 < peak_bw < 3.0
+
+
+def test_kam_solve_succeeds_and_lowers_both_kam_peaks(demo_run):
+    result, _, _ = demo_run
+    summary = json.loads((result.folder / "kam" / "summary.json").read_text())
+    assert summary["status"] == "success"
+    pre, post = summary["kam_peaks_nm"]["pre"], summary["kam_peaks_nm"]["post"]
+    assert all(b < a for a, b in zip(pre, post)), (pre, post)
+    assert "KAM peaks" in demo.headline(result) and "→" in demo.headline(result)
+
+
+def test_outputs_exist(demo_run):
+    result, _, _ = demo_run
+    folder = result.folder
+    for name in (demo.IK_FILE, demo.GRF_FILE, demo.LOADS_FILE, demo.PROBLEM_FILE, "gait3d.xml", "synthesis.json",
+                 "demo_summary.json", "kam/states.sto", "kam/controls.sto", "kam/grf.mot", "kam/knee_moments.sto",
+                 "kam/summary.json"):
+        assert (folder / name).is_file(), name
+    assert json.loads((folder / "synthesis.json").read_text())["success"]
+
+
+def test_no_shared_file_read_and_no_absolute_paths(demo_run):
+    result, opened, _ = demo_run
+    assert opened, "the recording of opened files did not work"
+    assert not [p for p in opened if Path(p).as_posix().startswith(SHARED)]
+    text = (result.folder / demo.PROBLEM_FILE).read_text()
+    assert "/shared" not in text.split("\n# Rerun")[-1] and str(Path.cwd()) not in text
+    assert str(result.folder) not in (result.folder / "demo_summary.json").read_text()
+
+
+def test_time_budget(demo_run):
+    _, _, elapsed = demo_run
+    assert elapsed < BUDGET_S
