@@ -20,6 +20,7 @@ COMMANDS = {
     "trial-info": "trial_info",
     "schema": "schema",
     "import-osim": "import_osim",
+    "demo": "demo",
     "report": "report",
     "baseline": "baseline",
 }
