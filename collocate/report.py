@@ -139,6 +139,8 @@ def _get(tree: dict, key: str):
 def _fmt(value, unit: str, digits: int = 2) -> str:
     if value is None or (isinstance(value, float) and not math.isfinite(value)):
         return "–"
+    if isinstance(value, int) and not isinstance(value, bool) and unit not in SCALE:
+        return str(value)
     return f"{value * SCALE.get(unit, 1.0):.{digits}f}"
 
 
