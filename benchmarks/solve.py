@@ -1,0 +1,115 @@
+"""Benchmark: the KAM problem (problems/gupta2022_kam_reduction.yaml) on the shared trials with IK and GRF, for
+both transcriptions — build seconds, solve seconds, iterations, peak memory per trial and scheme, and medians.
+
+    python benchmarks/solve.py [--schemes trapezoidal hermite-simpson] [--trials all|quick] [--json]
+
+Each solve runs in its own process (so peak memory is per solve). The leg is the right one where the trial has
+a complete right stance, else the left. Targets (issue 5, this 2-core machine): trapezoidal median solve ≤ 10 s,
+Hermite–Simpson ≤ 40 s, build ≤ 5 s, peak memory ≤ 1 GB.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import statistics
+import subprocess
+import sys
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+DATA = ROOT.parent / "shared" / "data"
+GUPTA = ROOT / "problems" / "gupta2022_kam_reduction.yaml"
+
+#: name -> (model, ik, grf, mapping, mass kg, height m, belt)
+TRIALS = {
+    "rcnl_knee_oa": ("rcnl_knee_oa/models/Full_Body_Walking_Model-Post_JMP.osim",
+                     "rcnl_knee_oa/experimental/Trial12_Gait_IK_results_filtered.mot",
+                     "rcnl_knee_oa/experimental/Trial12_Gait_forces_filtered.mot", "2=right,1=left", 72.8, 1.70, "auto"),
+    "gait2392_subject01": ("gait2392_subject01/models/subject01_simbody.osim", "gait2392_subject01/subject01_walk1_ik.mot",
+                           "gait2392_subject01/subject01_walk1_grf.mot", None, 72.6, 1.80, "auto"),
+    "rajagopal_walk": ("rajagopal_walk/moco_example3DWalking/subject_walk_scaled.osim",
+                       "rajagopal_walk/moco_example3DWalking/coordinates.sto",
+                       "rajagopal_walk/moco_example3DWalking/grf_walk.mot", None, 85.27, 1.80, None),
+}
+for trial in ("walking1", "walking2", "walking4", "walkingTO1", "walkingTO2", "walkingTO3"):
+    TRIALS[f"opencap_subject4_{trial}"] = ("opencap_subject4/Models/optimized_scale_and_markers.osim",
+                                           f"opencap_subject4/IK/{trial}_ik.mot", f"opencap_subject4/ID/{trial}_grf.mot",
+                                           "1=right,2=left", 62.6, 1.68, None)
+for trial in ("walking2", "walking3", "walking4"):
+    TRIALS[f"opencap_unfiltered_{trial}"] = ("opencap_unfiltered/Models/optimized_scale_and_markers.osim",
+                                             f"opencap_unfiltered/IK/{trial}_ik.mot", f"opencap_unfiltered/ID/{trial}_grf.mot",
+                                             "1=right,2=left", 92.9, 1.84, None)
+QUICK = ["rcnl_knee_oa", "opencap_subject4_walking1", "rajagopal_walk"]
+
+
+def overrides(name: str, scheme: str) -> list[str]:
+    model, ik, grf, mapping, mass, height, belt = TRIALS[name]
+    sets = [f"model.path={DATA / model}", f"trial.ik={DATA / ik}", f"trial.grf={DATA / grf}",
+            f"participant.mass_kg={mass}", f"participant.height_m={height}", f"transcription={scheme}",
+            f"trial.belt_velocity_m_s={belt if belt else 'null'}"]
+    return sets + ([f"trial.mapping={mapping}"] if mapping else ["trial.mapping=null"])
+
+
+def affected_side(name: str) -> str:
+    """'right' when the trial has a complete right stance window, else 'left'."""
+    from collocate.data import load_trial
+
+    model, ik, grf, mapping, mass, *_ = TRIALS[name]
+    trial = load_trial(DATA / ik, DATA / grf, mapping, mass_kg=mass)
+    return "right" if trial.windows("right") else "left"
+
+
+def run_one(name: str, scheme: str) -> dict:
+    """Solve one trial and scheme in this process; the figures of one benchmark row."""
+    from collocate.problem_file import load_problem
+    from collocate.solve import solve
+
+    problem = load_problem(GUPTA, overrides(name, scheme) + [f"participant.affected_side={affected_side(name)}"])
+    solution = solve(problem, None, verbose=False)
+    return {"trial": name, "scheme": scheme, "side": problem.affected_side, "status": solution.status,
+            "build_s": solution.build_seconds, "solve_s": solution.solve_seconds,
+            "iterations": solution.iterations, "peak_memory_mb": solution.peak_memory_mb}
+
+
+def main(argv=None):
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--schemes", nargs="+", default=["trapezoidal", "hermite-simpson"])
+    parser.add_argument("--trials", default="quick", help="'quick' (3 trials), 'all', or comma-separated names")
+    parser.add_argument("--json", action="store_true")
+    parser.add_argument("--one", nargs=2, metavar=("TRIAL", "SCHEME"), help=argparse.SUPPRESS)
+    args = parser.parse_args(argv)
+    if args.one:
+        print(json.dumps(run_one(*args.one)))
+        return
+    names = QUICK if args.trials == "quick" else list(TRIALS) if args.trials == "all" else args.trials.split(",")
+    rows = []
+    for scheme in args.schemes:
+        for name in names:
+            proc = subprocess.run([sys.executable, __file__, "--one", name, scheme], capture_output=True, text=True)
+            try:
+                row = json.loads(proc.stdout.strip().splitlines()[-1])
+            except (IndexError, json.JSONDecodeError):
+                row = {"trial": name, "scheme": scheme, "status": "error: " + proc.stderr.strip().splitlines()[-1]}
+            rows.append(row)
+            if not args.json:
+                print(_format(row), flush=True)
+    medians = {s: {k: statistics.median(r[k] for r in rows if r["scheme"] == s and k in r)
+                   for k in ("build_s", "solve_s", "iterations", "peak_memory_mb")} for s in args.schemes}
+    if args.json:
+        print(json.dumps({"rows": rows, "medians": medians}, indent=2))
+        return
+    for scheme, m in medians.items():
+        print(f"median {scheme:<16} build {m['build_s']:5.1f} s  solve {m['solve_s']:6.1f} s  "
+              f"iterations {m['iterations']:5.0f}  peak memory {m['peak_memory_mb']:6.0f} MB")
+
+
+def _format(row: dict) -> str:
+    if "solve_s" not in row:
+        return f"{row['trial']:<30} {row['scheme']:<16} {row['status']}"
+    return (f"{row['trial']:<30} {row['scheme']:<16} {row['side']:<5} build {row['build_s']:5.1f} s  "
+            f"solve {row['solve_s']:6.1f} s  {row['iterations']:4d} it  {row['peak_memory_mb']:6.0f} MB  {row['status']}")
+
+
+if __name__ == "__main__":
+    main()
