@@ -41,6 +41,10 @@ SYNTHESIS_MARGIN_S = 0.10  # s: the synthesis spans right heel strike − margin
 #: s: extra time solved before the written trial and dropped: the free initial state lets the optimum start in
 #: a near-flight phase (GRF ≪ body weight) that is no part of walking
 SYNTHESIS_LEAD_IN_S = 0.15
+#: N: gait-event threshold of the demo problem. The synthetic swing foot scuffs the floor with up to ~160 N in
+#: its last 100 ms before heel strike (late-swing clearance of the normative curves is below the contact
+#: depth), so the 20 N of method.md would find no heel strike; 200 N detects the real loading.
+DEMO_EVENT_THRESHOLD_N = 200.0
 SYNTHESIS_MESH_S = 0.01  # s: mesh interval of the synthesis tracking solve (also the IK/GRF sampling)
 HEIGHT_M = 1.75  # m: the synthetic participant's height (gait3d's standing head top is at 1.78 m)
 STANCE_FIT = (0.02, 0.56)  # fractions of the cycle over which the right foot's slip is cancelled
@@ -307,7 +311,7 @@ def problem_data(model: Model, transcription: str) -> dict:
             "model": MODEL_FILE.name,
             "participant": {"mass_kg": round(model.total_mass, 4), "height_m": HEIGHT_M, "affected_side": "right"},
             "trial": {"ik": IK_FILE, "grf": GRF_FILE, "mapping": "r=right,l=left", "filter": {"cutoff_hz": None},
-                      "event_threshold_n": gupta["trial"]["event_threshold_n"]}}
+                      "event_threshold_n": DEMO_EVENT_THRESHOLD_N}}
     for key in ("window", "mesh", "transcription", "goals", "bounds", "initial_guess", "solver"):
         data[key] = copy.deepcopy(gupta[key])
     data["transcription"] = transcription
