@@ -32,27 +32,26 @@ def zero_g_model():
 
 
 # ---- construction helpers (independent of collocate.analysis) -------------------------------------------
-def mj_ground_positions(model, q_row, bodies):
-    """Ground-frame origins (m) of ``bodies`` at one configuration, straight from MuJoCo's mj_kinematics."""
-    mj = model.mjmodel
-    data = mujoco.MjData(mj)
+def _mj_posed(model, q_row):
+    """MjData after mj_kinematics at one configuration, and the ground frame's rotation and origin (world)."""
+    data = mujoco.MjData(model.mjmodel)
     for name, value in zip(model.coordinate_names, q_row):
         data.joint(name).qpos[0] = value
-    mujoco.mj_kinematics(mj, data)
+    mujoco.mj_kinematics(model.mjmodel, data)
     ground = data.body("ground")
-    R, o = ground.xmat.reshape(3, 3), ground.xpos
+    return data, ground.xmat.reshape(3, 3), ground.xpos
+
+
+def mj_ground_positions(model, q_row, bodies):
+    """Ground-frame origins (m) of ``bodies`` at one configuration, straight from MuJoCo's mj_kinematics."""
+    data, R, o = _mj_posed(model, q_row)
     return {b: R.T @ (data.body(b).xpos - o) for b in bodies}
 
 
 def mj_knee_anchor(model, q_row, side):
     """Ground-frame anchor (m) of the knee_angle joint from MuJoCo."""
-    mj = model.mjmodel
-    data = mujoco.MjData(mj)
-    for name, value in zip(model.coordinate_names, q_row):
-        data.joint(name).qpos[0] = value
-    mujoco.mj_kinematics(mj, data)
-    ground = data.body("ground")
-    return ground.xmat.reshape(3, 3).T @ (data.joint(f"knee_angle_{side[0]}").xanchor - ground.xpos)
+    data, R, o = _mj_posed(model, q_row)
+    return R.T @ (data.joint(f"knee_angle_{side[0]}").xanchor - o)
 
 
 def heading_axes(heading_deg):

@@ -158,17 +158,22 @@ def check_time(time: np.ndarray, first_line: int, source, label: str = "time") -
                         source=source, where=f"line {first_line + k}, column {label!r}")
 
 
+def read_lines(path: str | os.PathLike) -> tuple[str, list[str]]:
+    """The path as text and the file's lines; :class:`DataError` naming the file when it can't be read."""
+    source = os.fspath(path)
+    try:
+        with open(source, encoding="utf-8", errors="replace") as f:
+            return source, f.read().splitlines()
+    except OSError as exc:
+        raise DataError(f"cannot read: {exc.strerror}", source=source) from None
+
+
 def read_storage(path: str | os.PathLike, nan_ok=None) -> Table:
     """Read an OpenSim ``.sto`` / ``.mot`` file (values as stored; see :attr:`Table.in_degrees`).
 
     NaN cells are errors unless ``nan_ok(label)`` is true for their column.
     """
-    source = os.fspath(path)
-    try:
-        with open(source, encoding="utf-8", errors="replace") as f:
-            lines = f.read().splitlines()
-    except OSError as exc:
-        raise DataError(f"cannot read: {exc.strerror}", source=source) from None
+    source, lines = read_lines(path)
     end, name, header = _read_header(lines, source)
     if end + 1 >= len(lines) or not lines[end + 1].strip():
         raise DataError("no column labels after 'endheader'", source=source, where=f"line {end + 2}")

@@ -13,7 +13,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..errors import DataError
-from .storage import check_labels, check_time
+from .storage import check_labels, check_time, read_lines
 
 LENGTH_TO_M = {"mm": 1e-3, "cm": 1e-2, "m": 1.0}
 
@@ -63,12 +63,7 @@ def _header(lines: list[str], source) -> tuple[dict[str, str], list[str]]:
 
 def read_trc(path: str | os.PathLike) -> Markers:
     """Read a TRC file; positions in m."""
-    source = os.fspath(path)
-    try:
-        with open(source, encoding="utf-8", errors="replace") as f:
-            lines = f.read().splitlines()
-    except OSError as exc:
-        raise DataError(f"cannot read: {exc.strerror}", source=source) from None
+    source, lines = read_lines(path)
     header, names = _header(lines, source)
     units = header.get("Units", "m")
     if units not in LENGTH_TO_M:
