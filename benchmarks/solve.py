@@ -27,10 +27,10 @@ TRIALS = {
                      "rcnl_knee_oa/experimental/Trial12_Gait_IK_results_filtered.mot",
                      "rcnl_knee_oa/experimental/Trial12_Gait_forces_filtered.mot", "2=right,1=left", 72.8, 1.70, "auto"),
     "gait2392_subject01": ("gait2392_subject01/models/subject01_simbody.osim", "gait2392_subject01/subject01_walk1_ik.mot",
-                           "gait2392_subject01/subject01_walk1_grf.mot", None, 72.6, 1.80, "auto"),
+                           "gait2392_subject01/subject01_walk1_grf.mot", "0=right,1=left", 72.6, 1.80, "auto"),
     "rajagopal_walk": ("rajagopal_walk/moco_example3DWalking/subject_walk_scaled.osim",
                        "rajagopal_walk/moco_example3DWalking/coordinates.sto",
-                       "rajagopal_walk/moco_example3DWalking/grf_walk.mot", None, 85.27, 1.80, None),
+                       "rajagopal_walk/moco_example3DWalking/grf_walk.mot", "r=right,l=left", 85.27, 1.80, None),
 }
 for trial in ("walking1", "walking2", "walking4", "walkingTO1", "walkingTO2", "walkingTO3"):
     TRIALS[f"opencap_subject4_{trial}"] = ("opencap_subject4/Models/optimized_scale_and_markers.osim",
@@ -48,7 +48,7 @@ def overrides(name: str, scheme: str) -> list[str]:
     sets = [f"model.path={DATA / model}", f"trial.ik={DATA / ik}", f"trial.grf={DATA / grf}",
             f"participant.mass_kg={mass}", f"participant.height_m={height}", f"transcription={scheme}",
             f"trial.belt_velocity_m_s={belt if belt else 'null'}"]
-    return sets + ([f"trial.mapping={mapping}"] if mapping else ["trial.mapping=null"])
+    return sets + [f"trial.mapping={mapping}"]
 
 
 def affected_side(name: str) -> str:
