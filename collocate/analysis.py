@@ -241,11 +241,15 @@ def external_knee_moments_from_forces(model: Model, tau, side: str) -> dict:
     """External KAM and KFM (N·m, (N,) each) from internal generalized forces ``tau`` (N, n) (inverse dynamics
     or actuator torques): KAM = −a·τ[knee_adduction_<s>], KFM = −f·τ[knee_angle_<s>], with a, f the signs of
     :func:`coordinate_sign` (+1 when the coordinate increases in adduction / flexion). Positive = varus
-    (adducting) resp. flexing external moment."""
+    (adducting) resp. flexing external moment. A model without the coordinate gets NaN for that moment (use
+    :func:`grf_knee_adduction_moment` for models without knee adduction)."""
     s = SUFFIX[side]
     tau = np.atleast_2d(np.asarray(tau, float))
     out = {}
     for key, coordinate, kind in (("kam", f"knee_adduction_{s}", "adduction"), ("kfm", f"knee_angle_{s}", "flexion")):
+        if coordinate not in model.coordinate_names:
+            out[key] = np.full(tau.shape[0], np.nan)
+            continue
         sign = coordinate_sign(model, coordinate, side, kind)
         out[key] = -sign * tau[:, model.coordinate_index(coordinate)]
     return out
