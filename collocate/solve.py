@@ -243,9 +243,35 @@ def peak_memory_mb() -> float:
 DEFAULT_THREADS = max(1, min(4, os.cpu_count() or 1))
 
 
+def _trapezoidal_warm_start(setup: Setup, tr: Transcription, options: dict, parallel: str, threads: int):
+    """Initial guess for Hermite–Simpson: the trapezoidal solution on the same mesh, midpoints by the scheme's
+    interpolants (cubic Hermite for q and q̇, linear for q̈ and e). Its solve time is added to the HS time."""
+    from dataclasses import replace
+
+    from .consistency import midpoint_states
+
+    t0 = time.perf_counter()
+    trap = transcribe(replace(setup.ocp, scheme="trapezoidal"), parallel=parallel, threads=threads)
+    first = run_ipopt(trap, {**options, "print_level": 0})
+    tr.warm_start_seconds = time.perf_counter() - t0
+    if not first.success:
+        return tr.x0
+    v = trap.unpack(first.x)
+    _, qm, um, am, em = midpoint_states(trap.times, v["q"], v["u"], v["a"], v["e"])
+    blocks = []
+    for name, mid in (("q", qm), ("u", um), ("a", am), ("e", em)):
+        full = np.empty((tr.times.size, v[name].shape[1]))
+        full[0::2], full[1::2] = v[name], mid
+        blocks.append(full)
+    return np.clip(np.hstack(blocks) / tr.scale, tr.lbx.reshape(tr.times.size, -1), tr.ubx.reshape(tr.times.size, -1)).ravel()
+
+
 def solve(problem: Problem, output_dir: str | os.PathLike | None = None, *, parallel: str = "thread",
-          threads: int = DEFAULT_THREADS, verbose: bool = True):
-    """Solve ``problem``; write the outputs to ``output_dir`` when given. Returns a :class:`Solution`."""
+          threads: int = DEFAULT_THREADS, verbose: bool = True, warm_start: bool = True):
+    """Solve ``problem``; write the outputs to ``output_dir`` when given. Returns a :class:`Solution`.
+
+    Hermite–Simpson starts from the trapezoidal solution on the same mesh (``warm_start``): from the IK guess
+    it took 80–160 iterations on real data, against 9–48 for trapezoidal."""
     from .solution import Solution, write_outputs
 
     t0 = time.perf_counter()
@@ -260,7 +286,10 @@ def solve(problem: Problem, output_dir: str | os.PathLike | None = None, *, para
     options = dict(problem.solver)
     if not verbose:
         options.setdefault("print_level", 0)
+    if setup.ocp.scheme == "hermite-simpson" and warm_start:
+        tr.x0 = _trapezoidal_warm_start(setup, tr, options, parallel, threads)
     result = run_ipopt(tr, options, out / "ipopt.log" if out is not None else None)
+    result.solve_seconds += tr.warm_start_seconds
     solution = Solution.from_result(setup, tr, result, build_seconds, peak_memory_mb())
     if out is not None:
         write_outputs(solution, out)

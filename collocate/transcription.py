@@ -97,6 +97,7 @@ class Transcription:
     cost_terms: ca.Function | None = None
     build_seconds: float = 0.0
     derivatives: dict = field(default_factory=dict)  # nlpsol's grad_f, jac_g, hess_lag (exact, assembled)
+    warm_start_seconds: float = 0.0  # time spent computing x0 by another solve (Hermite–Simpson from trapezoidal)
 
     @property
     def n(self) -> int:
