@@ -1,0 +1,51 @@
+"""Quadrature and collocation defects on analytic trajectories (exact for the polynomial degrees of each scheme)."""
+
+from __future__ import annotations
+
+import casadi as ca
+import numpy as np
+import pytest
+
+from collocate.transcription import _defects, collocation_times, quadrature_weights
+
+
+@pytest.mark.parametrize("scheme,degree", [("trapezoidal", 1), ("hermite-simpson", 3)])
+def test_quadrature_is_exact_up_to_the_scheme_degree(scheme, degree):
+    t = collocation_times(0.2, 1.0, 8, scheme)
+    w = quadrature_weights(t, scheme)
+    for k in range(degree + 1):  # ∫ t^k dt = (b^{k+1} − a^{k+1}) / (k + 1)
+        assert w @ t**k == pytest.approx((1.0 ** (k + 1) - 0.2 ** (k + 1)) / (k + 1), rel=1e-12)
+    assert w @ t ** (degree + 1) != pytest.approx((1.0 ** (degree + 2) - 0.2 ** (degree + 2)) / (degree + 2), rel=1e-9)
+
+
+def _defect_values(scheme, q_of_t, u_of_t, a_of_t, n=2, na=1):
+    t = collocation_times(0.0, 0.5, 5, scheme)
+    X = np.vstack([q_of_t(t), u_of_t(t), a_of_t(t), np.zeros((na, t.size))])
+    scale = np.concatenate([np.ones(n), 2 * np.ones(n), 3 * np.ones(n), np.ones(na)])
+    Xs = ca.MX.sym("X", X.shape[0], X.shape[1])
+    parts, names = _defects(Xs, scale, n, na, t, scheme)
+    values = ca.Function("d", [Xs], [ca.vertcat(*parts)])(X / scale[:, None])
+    assert len(names) == values.numel()
+    return np.array(values).ravel()
+
+
+def test_trapezoidal_defects_vanish_for_quadratic_motion():
+    q = lambda t: np.vstack([1 + 2 * t + 3 * t**2, -t**2])  # noqa: E731
+    u = lambda t: np.vstack([2 + 6 * t, -2 * t])  # noqa: E731
+    a = lambda t: np.vstack([6 + 0 * t, -2 + 0 * t])  # noqa: E731
+    assert np.max(np.abs(_defect_values("trapezoidal", q, u, a))) < 1e-12
+    q3 = lambda t: np.vstack([t**3, t**3])  # noqa: E731  a cubic is not integrated exactly
+    u3 = lambda t: np.vstack([3 * t**2, 3 * t**2])  # noqa: E731
+    a3 = lambda t: np.vstack([6 * t, 6 * t])  # noqa: E731
+    assert np.max(np.abs(_defect_values("trapezoidal", q3, u3, a3))) > 1e-4
+
+
+def test_hermite_simpson_defects_vanish_for_cubic_motion():
+    q = lambda t: np.vstack([t**3 - t, 2 * t**3 + t**2])  # noqa: E731
+    u = lambda t: np.vstack([3 * t**2 - 1, 6 * t**2 + 2 * t])  # noqa: E731
+    a = lambda t: np.vstack([6 * t, 12 * t + 2])  # noqa: E731
+    assert np.max(np.abs(_defect_values("hermite-simpson", q, u, a))) < 1e-12
+    q4 = lambda t: np.vstack([t**4, t**4])  # noqa: E731
+    u4 = lambda t: np.vstack([4 * t**3, 4 * t**3])  # noqa: E731
+    a4 = lambda t: np.vstack([12 * t**2, 12 * t**2])  # noqa: E731
+    assert np.max(np.abs(_defect_values("hermite-simpson", q4, u4, a4))) > 1e-5
