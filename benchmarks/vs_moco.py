@@ -178,7 +178,7 @@ def compare_one(name: str, scheme: str, workdir: Path, threads: int = 2, moco_he
     result = run_ipopt(tr, options)
     sol = Solution.from_result(setup, tr, result, build_s, peak_memory_mb())
     ocp, model = setup.ocp, setup.model
-    n, na = model.n, len(model.actuators)
+    n = model.n
 
     # --- the same problem for Moco ---
     grid = np.arange(setup.start, setup.end + GRID_S / 2, GRID_S)

@@ -17,7 +17,7 @@ import numpy as np
 
 from .model import Model, load_model
 from .problem import Problem
-from .transcription import Transcription, TrackingOCP, collocation_times, transcribe
+from .transcription import Transcription, TrackingOCP, transcribe
 
 #: Ipopt defaults (Moco's: convergence and constraint tolerance 1e-4); MUMPS without its own scaling/permuting
 #: halved linear-solver time in the feasibility prototype (performance-notes.md).

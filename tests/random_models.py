@@ -28,7 +28,7 @@ def random_tree_xml(seed: int, n_bodies: int = 7, ball_and_free: bool = False, c
     equalities with quartic ``polycoef``. ``contact``: two contact spheres with Falisse parameters.
     """
     rng = np.random.default_rng(seed)
-    names, bodies, joints = [], [], []
+    joints = []
     parents = [-1] + [int(rng.integers(0, i)) for i in range(1, n_bodies)]
     children = {i: [] for i in range(n_bodies)}
     for i, p in enumerate(parents[1:], start=1):

@@ -129,9 +129,9 @@ def test_gupta_file_left_affected_swaps_the_groups(tmp_path, gait3d):
 def test_gupta_file_on_the_rcnl_patient(shared_data, gait3d):
     folder = shared_data / "rcnl_knee_oa"
     p = load_problem(GUPTA)
-    assert Path(p.model) == (folder / "models" / "Full_Body_Walking_Model-Post_JMP.osim").resolve()
-    assert Path(p.ik) == (folder / "experimental" / "Trial12_Gait_IK_results_filtered.mot").resolve()
-    assert Path(p.grf) == (folder / "experimental" / "Trial12_Gait_forces_filtered.mot").resolve()
+    assert Path(p.model).resolve() == (folder / "models" / "Full_Body_Walking_Model-Post_JMP.osim").resolve()
+    assert Path(p.ik).resolve() == (folder / "experimental" / "Trial12_Gait_IK_results_filtered.mot").resolve()
+    assert Path(p.grf).resolve() == (folder / "experimental" / "Trial12_Gait_forces_filtered.mot").resolve()
     assert p.mapping == {"2": "right", "1": "left"}
     assert p.import_options == {"add_knee_dofs": True, "contact": "falisse2019"}
     p = resolve(p, gait3d)
@@ -155,8 +155,8 @@ def test_set_overrides_any_field_with_yaml_values(tmp_path, monkeypatch):
                             "window.end_s=1.25"])
     assert p.mesh_interval_s == 0.02 and p.affected_side == "left" and p.filter_cutoff_hz is None
     assert p.tracking[0].weight == 250 and p.mapping == {"r": "left", "l": "right"}
-    assert Path(p.ik) == (other / "ik.mot").resolve()  # --set paths are relative to the working directory
-    assert Path(p.grf) == (tmp_path / "p" / "grf.mot").resolve()
+    assert Path(p.ik).resolve() == (other / "ik.mot").resolve()  # --set paths are relative to the working directory
+    assert Path(p.grf).resolve() == (tmp_path / "p" / "grf.mot").resolve()
     assert p.solver["linear_solver"] == "ma57" and p.window == Window(start=0.5, end=1.25)
 
 
@@ -167,7 +167,7 @@ def test_paths_are_relative_to_the_problem_file_and_never_absolute_in_outputs(tm
     (tmp_path / "problems" / "walk.yaml").write_text(text, encoding="utf-8")
     monkeypatch.chdir(tmp_path / "data")
     p = load_problem("../problems/walk.yaml")
-    assert Path(p.ik) == (tmp_path / "data" / "ik.mot").resolve()
+    assert Path(p.ik).resolve() == (tmp_path / "data" / "ik.mot").resolve()
     out = problem_to_dict(p)
     assert (out["ik"], out["grf"], out["problem_file"]) == ("../data/ik.mot", "../data/grf.mot", "walk.yaml")
     assert str(tmp_path) not in json.dumps(out) and "locations" not in out

@@ -177,7 +177,7 @@ def build_body(doc: OsimXml, joint, parent: Frame, child: Frame, coordinates: di
         label = el.get("name") if el is not joint else f"{kind}{len(axes) + 1}"
         axes.append(_Axis(kind, axis, value, independent, label))
     joint_name = joint.get("name")
-    slides, hinges = [], []
+    slides = []
     zero = np.array(0.0)
     p0 = np.zeros(3)
     rotations = []  # (axis b_j, θ_j⁰, axis record or None)
