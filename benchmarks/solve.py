@@ -60,13 +60,13 @@ def affected_side(name: str) -> str:
     return "right" if trial.windows("right") else "left"
 
 
-def run_one(name: str, scheme: str) -> dict:
+def run_one(name: str, scheme: str, compile_kernels: bool = False) -> dict:
     """Solve one trial and scheme in this process; the figures of one benchmark row."""
     from collocate.problem_file import load_problem
     from collocate.solve import solve
 
     problem = load_problem(GUPTA, overrides(name, scheme) + [f"participant.affected_side={affected_side(name)}"])
-    solution = solve(problem, None, verbose=False)
+    solution = solve(problem, None, verbose=False, compile_kernels=compile_kernels)
     return {"trial": name, "scheme": scheme, "side": problem.affected_side, "status": solution.status,
             "build_s": solution.build_seconds, "solve_s": solution.solve_seconds,
             "iterations": solution.iterations, "peak_memory_mb": solution.peak_memory_mb}
@@ -77,16 +77,19 @@ def main(argv=None):
     parser.add_argument("--schemes", nargs="+", default=["trapezoidal", "hermite-simpson"])
     parser.add_argument("--trials", default="quick", help="'quick' (3 trials), 'all', or comma-separated names")
     parser.add_argument("--json", action="store_true")
-    parser.add_argument("--one", nargs=2, metavar=("TRIAL", "SCHEME"), help=argparse.SUPPRESS)
+    parser.add_argument("--compile-kernels", action="store_true",
+                        help="compiled per-point kernels (built once per model, cached; the first build is not timed)")
+    parser.add_argument("--one", nargs=3, metavar=("TRIAL", "SCHEME", "COMPILE"), help=argparse.SUPPRESS)
     args = parser.parse_args(argv)
     if args.one:
-        print(json.dumps(run_one(*args.one)))
+        print(json.dumps(run_one(args.one[0], args.one[1], args.one[2] == "1")))
         return
     names = QUICK if args.trials == "quick" else list(TRIALS) if args.trials == "all" else args.trials.split(",")
     rows = []
     for scheme in args.schemes:
         for name in names:
-            proc = subprocess.run([sys.executable, __file__, "--one", name, scheme], capture_output=True, text=True)
+            flag = "1" if args.compile_kernels else "0"
+            proc = subprocess.run([sys.executable, __file__, "--one", name, scheme, flag], capture_output=True, text=True)
             try:
                 row = json.loads(proc.stdout.strip().splitlines()[-1])
             except (IndexError, json.JSONDecodeError):

@@ -243,7 +243,8 @@ def peak_memory_mb() -> float:
 DEFAULT_THREADS = max(1, min(4, os.cpu_count() or 1))
 
 
-def _trapezoidal_warm_start(setup: Setup, tr: Transcription, options: dict, parallel: str, threads: int):
+def _trapezoidal_warm_start(setup: Setup, tr: Transcription, options: dict, parallel: str, threads: int,
+                            compile_kernels: bool = False):
     """Initial guess for Hermite–Simpson: the trapezoidal solution on the same mesh, midpoints by the scheme's
     interpolants (cubic Hermite for q and q̇, linear for q̈ and e). Its solve time is added to the HS time."""
     from dataclasses import replace
@@ -251,7 +252,8 @@ def _trapezoidal_warm_start(setup: Setup, tr: Transcription, options: dict, para
     from .consistency import midpoint_states
 
     t0 = time.perf_counter()
-    trap = transcribe(replace(setup.ocp, scheme="trapezoidal"), parallel=parallel, threads=threads)
+    trap = transcribe(replace(setup.ocp, scheme="trapezoidal"), parallel=parallel, threads=threads,
+                      compile_kernels=compile_kernels)
     first = run_ipopt(trap, {**options, "print_level": 0})
     tr.warm_start_seconds = time.perf_counter() - t0
     if not first.success:
@@ -267,16 +269,18 @@ def _trapezoidal_warm_start(setup: Setup, tr: Transcription, options: dict, para
 
 
 def solve(problem: Problem, output_dir: str | os.PathLike | None = None, *, parallel: str = "thread",
-          threads: int = DEFAULT_THREADS, verbose: bool = True, warm_start: bool = True):
+          threads: int = DEFAULT_THREADS, verbose: bool = True, warm_start: bool = True,
+          compile_kernels: bool = False):
     """Solve ``problem``; write the outputs to ``output_dir`` when given. Returns a :class:`Solution`.
 
     Hermite–Simpson starts from the trapezoidal solution on the same mesh (``warm_start``): from the IK guess
-    it took 80–160 iterations on real data, against 9–48 for trapezoidal."""
+    it took 80–160 iterations on real data, against 9–48 for trapezoidal. ``compile_kernels``: evaluate the
+    per-point derivative kernels as compiled C, built once per model and cached (:mod:`collocate.kernels`)."""
     from .solution import Solution, write_outputs
 
     t0 = time.perf_counter()
     setup = prepare(problem)
-    tr = transcribe(setup.ocp, parallel=parallel, threads=threads)
+    tr = transcribe(setup.ocp, parallel=parallel, threads=threads, compile_kernels=compile_kernels)
     build_seconds = time.perf_counter() - t0
     if verbose:
         print(tr.describe())
@@ -287,7 +291,7 @@ def solve(problem: Problem, output_dir: str | os.PathLike | None = None, *, para
     if not verbose:
         options.setdefault("print_level", 0)
     if setup.ocp.scheme == "hermite-simpson" and warm_start:
-        tr.x0 = _trapezoidal_warm_start(setup, tr, options, parallel, threads)
+        tr.x0 = _trapezoidal_warm_start(setup, tr, options, parallel, threads, compile_kernels)
     result = run_ipopt(tr, options, out / "ipopt.log" if out is not None else None)
     result.solve_seconds += tr.warm_start_seconds
     solution = Solution.from_result(setup, tr, result, build_seconds, peak_memory_mb())

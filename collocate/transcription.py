@@ -155,38 +155,51 @@ def _variable_scales(model: Model, q_ref, u_ref, a_ref, na) -> np.ndarray:
     return np.concatenate([s_q, s_u, s_a, np.ones(na)])
 
 
-def point_kernel(ocp: TrackingOCP, scale: np.ndarray) -> ca.Function:
+def kernel_parameters(ocp: TrackingOCP, scale: np.ndarray) -> np.ndarray:
+    """The problem-specific numbers the per-point kernel takes as its ``par`` input (so that the kernel itself
+    depends on the model only, and a compiled kernel serves every problem on that model): variable scales (nx),
+    dynamics row scales (n), tracking weights of q and q̇ (n each), effort weights (na), the GRF-tracking weight,
+    the floor velocity (3, m/s, ground frame) and the body weight (N)."""
+    model = ocp.model
+    return np.concatenate([scale, _row_scales(model, ocp.mass_kg), ocp.weight_q, ocp.weight_u, ocp.effort_weight,
+                           [ocp.grf_weight], ocp.floor_velocity, [ocp.mass_kg * GRAVITY]])
+
+
+def point_kernel(model: Model) -> ca.Function:
     """Per collocation point: scaled dynamics rows (n) and the cost integrand terms (tracking, effort).
 
-    Inputs: the scaled point block x̃ = [q, u, a, e]/scale and the reference (q_exp, u_exp, measured foot forces).
+    Inputs: the scaled point block x̃ = [q, u, a, e]/scale, the reference (q_exp, u_exp, measured foot forces)
+    and the parameters of :func:`kernel_parameters`.
     """
-    model = ocp.model
     n, na, nf = model.n, len(model.actuators), len(model.feet)
-    xs = ca.SX.sym("x", 3 * n + na)
-    ref = ca.SX.sym("ref", 2 * n + 3 * nf)
-    x = xs * ca.DM(scale)
+    nx = 3 * n + na
+    xs, ref = ca.SX.sym("x", nx), ca.SX.sym("ref", 2 * n + 3 * nf)
+    par = ca.SX.sym("par", nx + 3 * n + na + 5)
+    scale, row_scale, w_q, w_u, w_e, w_grf, v_floor, body_weight = ca.vertsplit(
+        par, np.cumsum([0, nx, n, n, n, na, 1, 3, 1]).tolist())
+    x = xs * scale
     q, u, a, e = x[:n], x[n:2 * n], x[2 * n:3 * n], x[3 * n:]
-    tau, feet = model.residual_and_foot_forces_function(q, u, a, ca.DM(ocp.floor_velocity))
-    rows = (tau - ca.mtimes(ca.DM(_actuation_matrix(model)), e)) / ca.DM(_row_scales(model, ocp.mass_kg))
-    tracking = ca.sum1(ca.DM(ocp.weight_q) * (q - ref[:n]) ** 2) + ca.sum1(ca.DM(ocp.weight_u) * (u - ref[n:2 * n]) ** 2)
-    if ocp.grf_weight:
-        body_weight = ocp.mass_kg * GRAVITY
-        tracking = tracking + ocp.grf_weight * ca.sumsqr((ca.vec(feet) - ref[2 * n:]) / body_weight)
-    effort = ca.sum1(ca.DM(ocp.effort_weight) * e**2)
-    return ca.Function("point", [xs, ref], [rows, tracking, effort], ["x", "ref"], ["dynamics", "tracking", "effort"])
+    tau, feet = model.residual_and_foot_forces_function(q, u, a, v_floor)
+    rows = (tau - ca.mtimes(ca.DM(_actuation_matrix(model)), e)) / row_scale
+    tracking = ca.dot(w_q, (q - ref[:n]) ** 2) + ca.dot(w_u, (u - ref[n:2 * n]) ** 2)
+    if nf:
+        tracking = tracking + w_grf * ca.sumsqr((ca.vec(feet) - ref[2 * n:]) / body_weight)
+    effort = ca.dot(w_e, e**2)
+    return ca.Function("point", [xs, ref, par], [rows, tracking, effort], ["x", "ref", "par"],
+                       ["dynamics", "tracking", "effort"])
 
 
 def derivative_kernels(kernel: ca.Function) -> dict:
     """Per-point SX functions for the exact derivatives: dynamics and its Jacobian, cost integrand and its
     gradient, and the upper triangle of the Hessian of σ·(integrand) + λᵀ·(dynamics)."""
-    xs, ref = ca.SX.sym("x", kernel.size1_in(0)), ca.SX.sym("ref", kernel.size1_in(1))
+    xs, ref, par = (ca.SX.sym(name, kernel.size1_in(i)) for i, name in enumerate(("x", "ref", "par")))
     lam, sigma = ca.SX.sym("lam", kernel.size1_out(0)), ca.SX.sym("sigma")
-    dyn, tracking, effort = kernel(xs, ref)
+    dyn, tracking, effort = kernel(xs, ref, par)
     integrand = tracking + effort
     return {
-        "jacobian": ca.Function("point_jacobian", [xs, ref], [dyn, ca.jacobian(dyn, xs)]),
-        "gradient": ca.Function("point_gradient", [xs, ref], [integrand, ca.gradient(integrand, xs)]),
-        "hessian": ca.Function("point_hessian", [xs, ref, lam, sigma],
+        "jacobian": ca.Function("point_jacobian", [xs, ref, par], [dyn, ca.jacobian(dyn, xs)]),
+        "gradient": ca.Function("point_gradient", [xs, ref, par], [integrand, ca.gradient(integrand, xs)]),
+        "hessian": ca.Function("point_hessian", [xs, ref, par, lam, sigma],
                                [ca.triu(ca.hessian(sigma * integrand + ca.dot(lam, dyn), xs)[0])]),
     }
 
@@ -200,10 +213,12 @@ def _block_diagonal(stacked, width: int):
     return ca.diagcat(*ca.horzsplit(stacked, width))
 
 
-def transcribe(ocp: TrackingOCP, parallel: str = "serial", threads: int = 1) -> Transcription:
+def transcribe(ocp: TrackingOCP, parallel: str = "serial", threads: int = 1,
+               compile_kernels: bool = False) -> Transcription:
     """Build the NLP with hand-assembled exact derivatives: the constraint Jacobian is block-diagonal in the
     per-point dynamics plus the constant defect rows; the Lagrangian Hessian is block-diagonal per point.
-    ``parallel``: how per-point kernels are mapped over the points ('serial', or 'thread' with ``threads``)."""
+    ``parallel``: how per-point kernels are mapped over the points ('serial', or 'thread' with ``threads``);
+    ``compile_kernels``: evaluate the per-point derivative kernels as compiled C (:mod:`collocate.kernels`)."""
     t_start = time.perf_counter()
     model, scheme = ocp.model, ocp.scheme
     n, na = model.n, len(model.actuators)
@@ -212,14 +227,15 @@ def transcribe(ocp: TrackingOCP, parallel: str = "serial", threads: int = 1) -> 
     M = times.size
     q_ref, u_ref, a_ref = ocp.reference(times)
     scale = _variable_scales(model, q_ref, u_ref, a_ref, na)
-    kernel = point_kernel(ocp, scale)
+    kernel = point_kernel(model)
+    PAR = ca.DM(kernel_parameters(ocp, scale))
     grf_ref = (ocp.measured_grf(times).reshape(M, -1, order="F") if ocp.grf_weight
                else np.zeros((M, 3 * len(model.feet))))
     REF = ca.DM(np.hstack([q_ref, u_ref, grf_ref]).T)
     x = ca.MX.sym("x", nx * M)
     X = ca.reshape(x, nx, M)
     weights = quadrature_weights(times, scheme)
-    dyn, tracking, effort = _map(kernel, M, parallel, threads)(X, REF)
+    dyn, tracking, effort = _map(kernel, M, parallel, threads)(X, REF, PAR)
     cost_tracking = ca.mtimes(tracking, ca.DM(weights))
     cost_effort = ca.mtimes(effort, ca.DM(weights))
     defects, defect_names = _defects(X, scale, n, na, times, scheme)
@@ -227,8 +243,12 @@ def transcribe(ocp: TrackingOCP, parallel: str = "serial", threads: int = 1) -> 
     g = ca.vertcat(ca.vec(dyn), defects)
     names = [f"dynamics[{model.coordinate_names[i]}]@{k}" for k in range(M) for i in range(n)] + defect_names
     nlp = {"x": x, "f": cost_tracking + cost_effort, "g": g}
-    derivatives = _derivative_functions(x, X, REF, defects, derivative_kernels(kernel), weights, n, nx, M,
-                                        parallel, threads)
+    kernels = derivative_kernels(kernel)
+    if compile_kernels:
+        from .kernels import compiled
+
+        kernels = {name: compiled(fn) for name, fn in kernels.items()}
+    derivatives = _derivative_functions(x, X, REF, PAR, defects, kernels, weights, n, nx, M, parallel, threads)
     lbx, ubx = _bounds(ocp, times, q_ref, u_ref, a_ref, scale)
     x0 = _guess(ocp, times, q_ref, u_ref, a_ref, scale)
     terms = ca.Function("cost_terms", [x], [cost_tracking, cost_effort], ["x"], ["tracking", "effort"])
@@ -237,20 +257,20 @@ def transcribe(ocp: TrackingOCP, parallel: str = "serial", threads: int = 1) -> 
                          time.perf_counter() - t_start, derivatives)
 
 
-def _derivative_functions(x, X, REF, defects, kernels, weights, n, nx, M, parallel, threads) -> dict:
+def _derivative_functions(x, X, REF, PAR, defects, kernels, weights, n, nx, M, parallel, threads) -> dict:
     """CasADi functions in nlpsol's interface: grad_f (f, ∇f), jac_g (g, ∂g/∂x), hess_lag (triu ∇²L)."""
     p = ca.MX.sym("p", 0)
-    dyn, J = _map(kernels["jacobian"], M, parallel, threads)(X, REF)
+    dyn, J = _map(kernels["jacobian"], M, parallel, threads)(X, REF, PAR)
     D = ca.Function("defect_jacobian", [x], [ca.jacobian(defects, x)])(np.zeros(x.numel()))  # constant: linear
     jac_g = ca.Function("nlp_jac_g", [x, p], [ca.vertcat(ca.vec(dyn), defects),
                                                ca.vertcat(_block_diagonal(J, nx), ca.sparsify(D))],
                         ["x", "p"], ["g", "jac_g_x"])
-    L, G = _map(kernels["gradient"], M, parallel, threads)(X, REF)
+    L, G = _map(kernels["gradient"], M, parallel, threads)(X, REF, PAR)
     w = ca.DM(weights)
     grad_f = ca.Function("nlp_grad_f", [x, p], [ca.mtimes(L, w), ca.vec(G * ca.repmat(w.T, nx, 1))],
                          ["x", "p"], ["f", "grad_f_x"])
     lam_f, lam_g = ca.MX.sym("lam_f"), ca.MX.sym("lam_g", n * M + defects.numel())
-    H = _map(kernels["hessian"], M, parallel, threads)(X, REF, ca.reshape(lam_g[:n * M], n, M), lam_f * w.T)
+    H = _map(kernels["hessian"], M, parallel, threads)(X, REF, PAR, ca.reshape(lam_g[:n * M], n, M), lam_f * w.T)
     hess = ca.Function("nlp_hess_l", [x, p, lam_f, lam_g], [_block_diagonal(H, nx)],
                        ["x", "p", "lam_f", "lam_g"], ["triu_hess_gamma_x_x"])
     return {"grad_f": grad_f, "jac_g": jac_g, "hess_lag": hess}

@@ -14,6 +14,9 @@ def add_arguments(parser):
     parser.add_argument("--set", dest="overrides", action="append", default=[], metavar="FIELD=VALUE",
                         help="override a field, e.g. --set transcription=hermite-simpson (repeatable)")
     parser.add_argument("--quiet", action="store_true", help="no Ipopt iteration log on the terminal")
+    parser.add_argument("--compile-kernels", action="store_true",
+                        help="evaluate the per-point derivative kernels as compiled C (built once per model with "
+                             "the C compiler, minutes; cached in $COLLOCATE_CACHE or ~/.cache/collocate)")
     parser.add_argument("--threads", type=int, default=None,
                         help="threads for evaluating the per-point kernels (default: the cores, at most 4)")
 
@@ -28,6 +31,6 @@ def run(args) -> int:
 
     threads = args.threads or DEFAULT_THREADS
     solution = solve(problem, out, verbose=not args.quiet, parallel="thread" if threads > 1 else "serial",
-                     threads=threads)
+                     threads=threads, compile_kernels=args.compile_kernels)
     print(f"outputs in {out}")
     return 0 if solution.success else 1
