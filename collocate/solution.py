@@ -47,6 +47,12 @@ class Solution:
     solve_seconds: float
     peak_memory_mb: float
     violated: list = field(default_factory=list)
+    _memo: dict = field(default_factory=dict, repr=False, compare=False)  # derived tables, computed once
+
+    def _once(self, key: str, compute):
+        if key not in self._memo:
+            self._memo[key] = compute()
+        return self._memo[key]
 
     @classmethod
     def from_result(cls, setup, tr, result, build_seconds, peak_memory_mb):
@@ -78,8 +84,8 @@ class Solution:
 
     def motion(self):
         """The solution as an :class:`~collocate.analysis.Motion` with the contact model's ground reactions."""
-        return analysis.motion_from_states(self.model, self.times, self.q, self.u, self.setup.problem.affected_side,
-                                           self.a, self.floor_velocity)
+        return self._once("motion", lambda: analysis.motion_from_states(
+            self.model, self.times, self.q, self.u, self.setup.problem.affected_side, self.a, self.floor_velocity))
 
     def foot_reactions(self) -> dict:
         """Per foot: (force N, CoP m — nan while unloaded, free moment N·m) of the contact model, ground frame."""
@@ -92,12 +98,16 @@ class Solution:
     def generalized_forces(self) -> np.ndarray:
         """Actuator torques placed on the coordinates (points × n); unactuated coordinates 0."""
         tau = np.zeros((self.times.size, self.model.n))
+        torques = self.actuator_torques()
         for j, a in enumerate(self.model.actuators):
-            tau[:, self.model.coordinate_index(a.coordinate)] += self.actuator_torques()[:, j]
+            tau[:, self.model.coordinate_index(a.coordinate)] += torques[:, j]
         return tau
 
     def knee_moments(self) -> dict:
         """External KAM/KFM (N·m) of the affected leg at the points: pre (trial ID) and post (simulation)."""
+        return self._once("knee_moments", self._knee_moments)
+
+    def _knee_moments(self) -> dict:
         side = self.setup.problem.affected_side
         pre_tau = inverse_dynamics_of_trial(self.model, self.setup.trial, self.times, self.setup.problem)
         pre = analysis.external_knee_moments_from_forces(self.model, pre_tau, side)
