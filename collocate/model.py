@@ -4,7 +4,7 @@ couplings, actuators, bodies, sites, contact spheres), plus CasADi functions of 
 Conventions (``docs/mjcf-conventions.md``): inputs and outputs are in the OpenSim **ground** frame (Y up) —
 the frame of the fixed body named ``ground`` when the model has one, else MuJoCo's world frame. Coordinates
 are the independent hinge (rad) and slide (m) joints, in MuJoCo joint order; coupled (dependent) joints follow
-from them by their ``polycoef`` polynomials.
+from them by their couplings (``polycoef`` polynomials, or the exact splines of :mod:`collocate.couplings`).
 
 Like ``mjModel`` / ``pinocchio.Model``, a Model is a description: CasADi functions are built from it on
 first use and cached; the numeric evaluations keep no state between calls.
@@ -23,6 +23,7 @@ import numpy as np
 
 from . import dynamics
 from .contact import ContactSphere, sphere_contact
+from .couplings import SPLINE_PREFIX, Coupling, PiecewiseCubic
 from .errors import ModelError
 from .spatial import clean, quat_to_mat
 
@@ -43,35 +44,6 @@ class Coordinate:
     joint_id: int
     qpos_index: int
     dof_index: int
-
-
-@dataclass(frozen=True)
-class Coupling:
-    """``dependent − dependent_ref = Σ_k polycoef[k]·(independent − independent_ref)^k`` (MuJoCo joint equality)."""
-
-    dependent: str
-    independent: str
-    polycoef: tuple[float, float, float, float, float]
-    dependent_ref: float
-    independent_ref: float
-
-    def value(self, x):
-        """Dependent value at independent value ``x`` (any CasADi or NumPy type)."""
-        dx = x - self.independent_ref
-        a = self.polycoef
-        return self.dependent_ref + a[0] + dx * (a[1] + dx * (a[2] + dx * (a[3] + dx * a[4])))
-
-    def slope(self, x):
-        """d(dependent)/d(independent) at ``x``."""
-        dx = x - self.independent_ref
-        a = self.polycoef
-        return a[1] + dx * (2 * a[2] + dx * (3 * a[3] + dx * 4 * a[4]))
-
-    def curvature(self, x):
-        """d²(dependent)/d(independent)² at ``x``."""
-        dx = x - self.independent_ref
-        a = self.polycoef
-        return 2 * a[2] + dx * (6 * a[3] + dx * 12 * a[4])
 
 
 @dataclass(frozen=True)
@@ -262,6 +234,7 @@ class Model:
         feet in the order of :attr:`feet`."""
         q, qd, qdd, v_floor = self._symbols_with_floor()
         tau, feet = self._residual_and_foot_forces(q, qd, qdd, v_floor)
+        tau, feet = ca.cse([tau, feet])  # shared subexpressions (coupling splines, contact) once: ~20 % fewer
         return ca.Function("residual_and_foot_forces", [q, qd, qdd, v_floor], [tau, feet],
                            ["q", "qd", "qdd", "v_floor"], ["tau", "foot_force"])
 
@@ -444,7 +417,8 @@ def _couplings(mj, joints, source) -> tuple[Coupling, ...]:
             raise ModelError("a joint equality needs joint2 (the independent coordinate)", source, where)
         d, i = by_id[dep], by_id[ind]
         couplings.append(Coupling(d.name, i.name, tuple(float(c) for c in mj.eq_data[e][:5]),
-                                  float(mj.qpos0[d.qpos_index]), float(mj.qpos0[i.qpos_index])))
+                                  float(mj.qpos0[d.qpos_index]), float(mj.qpos0[i.qpos_index]),
+                                  _coupling_spline(mj, d.name, source)))
     dependents = [c.dependent for c in couplings]
     for c in couplings:
         if c.independent in dependents:
@@ -453,6 +427,19 @@ def _couplings(mj, joints, source) -> tuple[Coupling, ...]:
         if dependents.count(c.dependent) > 1:
             raise ModelError(f"joint '{c.dependent}' is the dependent of more than one equality", source)
     return tuple(couplings)
+
+
+def _coupling_spline(mj, dependent: str, source) -> PiecewiseCubic | None:
+    """The exact piecewise cubic of a coupling from ``<numeric name="collocate_coupling_DEPENDENT">``, if any."""
+    name = SPLINE_PREFIX + dependent
+    k = mujoco.mj_name2id(mj, mujoco.mjtObj.mjOBJ_NUMERIC, name)
+    if k < 0:
+        return None
+    start, size = int(mj.numeric_adr[k]), int(mj.numeric_size[k])
+    try:
+        return PiecewiseCubic.from_data(mj.numeric_data[start:start + size])
+    except ValueError as exc:
+        raise ModelError(f"bad coupling spline: {exc}", source, f"<numeric name='{name}'>") from None
 
 
 def _actuators(mj, source) -> tuple[Actuator, ...]:

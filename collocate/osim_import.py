@@ -1,6 +1,6 @@
 """Import an OpenSim ``.osim`` model as an MJCF for collocate's torque-driven problem (issue 4).
 
-``import_osim(path)`` returns an :class:`ImportReport` (MJCF text, quartic-fit errors of the coupled joints,
+``import_osim(path)`` returns an :class:`ImportReport` (MJCF text, coupling-function errors of the coupled joints,
 notices); ``write_mjcf(report, path)`` or ``collocate import-osim MODEL.osim -o MODEL.xml`` writes it.
 The XML is read with :mod:`xml.etree.ElementTree` only (the ``opensim`` package is never needed).
 Conventions: ``docs/mjcf-conventions.md``; what is imported and the defaults: ``docs/osim-import.md``.
@@ -39,7 +39,10 @@ class ImportReport:
     """Result of :func:`import_osim`.
 
     * ``mjcf``: the MJCF text; ``coordinates``: the independent coordinates (MuJoCo joint order);
-    * ``fit_errors``: dependent joint → (independent, max |error| over the independent's range, unit "m"/"rad");
+    * ``fit_errors``: dependent joint → (independent, max |error| of collocate's coupling function over the
+      independent's range, unit "m"/"rad"): the quartic's error, or for splines the exact piecewise cubic's;
+    * ``quartic_errors``: for the spline couplings, the error of the quartic ``polycoef`` (what MuJoCo's own
+      simulation of the MJCF uses);
     * ``locked``: coordinate → fixed value (rad or m); ``notices``: human-readable lines (dropped forces, …).
     """
 
@@ -48,6 +51,7 @@ class ImportReport:
     fit_errors: dict[str, tuple[str, float, str]]
     locked: dict[str, float]
     notices: list[str] = field(default_factory=list)
+    quartic_errors: dict[str, float] = field(default_factory=dict)
 
     def max_fit_error(self, unit: str) -> float:
         return max((e for _, e, u in self.fit_errors.values() if u == unit), default=0.0)
@@ -167,8 +171,9 @@ class _Importer:
         )
         _compile_check(mjcf, doc)
         locked = {c.name: c.fixed_value for c in coordinates.values() if c.independent is None}
-        fit_errors = {c.dependent: (c.independent, c.fit.max_error, c.unit) for c in couplings}
-        return ImportReport(mjcf, independents, fit_errors, locked, self.notices)
+        fit_errors = {c.dependent: (c.independent, c.max_error, c.unit) for c in couplings}
+        quartic_errors = {c.dependent: c.fit.max_error for c in couplings if c.spline is not None}
+        return ImportReport(mjcf, independents, fit_errors, locked, self.notices, quartic_errors)
 
     def _check_tree(self, bodies: dict[str, MjBody]) -> None:
         for name in self.body_elements:

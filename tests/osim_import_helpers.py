@@ -1,5 +1,6 @@
 """Test helpers for the .osim importer: an IK-file reader (numpy only), MuJoCo evaluation of an imported model
-(directly on the compiled arrays, independent of collocate's model layer) and the OpenSim oracle script."""
+(directly on the compiled arrays, independent of collocate's model layer; only the exact coupling splines stored in the MJCF are
+evaluated by collocate.couplings.PiecewiseCubic) and the OpenSim oracle script."""
 
 from __future__ import annotations
 
@@ -7,6 +8,8 @@ from pathlib import Path
 
 import mujoco
 import numpy as np
+
+from collocate.couplings import SPLINE_PREFIX, PiecewiseCubic
 
 # (model, IK file) per dataset, relative to shared/data
 DATASETS = {
@@ -42,17 +45,23 @@ def read_ik(path: Path, frames: int) -> tuple[bool, dict[str, np.ndarray]]:
 
 class MjEvaluator:
     """Kinematics and inverse dynamics of an MJCF on MuJoCo's compiled arrays, dependent joints from the
-    compiled ``polycoef`` equalities by the chain rule, results in the ground frame."""
+    compiled ``polycoef`` equalities (or the exact coupling splines stored beside them) by the chain rule, results
+    in the ground frame."""
 
     def __init__(self, xml: str):
         self.m = mujoco.MjModel.from_xml_string(xml)
         self.d = mujoco.MjData(self.m)
         m = self.m
         self.joint = {mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_JOINT, j): j for j in range(m.njnt)}
-        self.couplings = []  # (dependent joint id, independent joint id, a0..a4)
+        self.couplings = []  # (dependent joint id, independent joint id, a0..a4, exact spline or None)
         for e in range(m.neq):
             if m.eq_type[e] == mujoco.mjtEq.mjEQ_JOINT:
-                self.couplings.append((m.eq_obj1id[e], m.eq_obj2id[e], m.eq_data[e, :5].copy()))
+                dep = m.eq_obj1id[e]
+                k = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_NUMERIC,
+                                      SPLINE_PREFIX + mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_JOINT, dep))
+                spline = None if k < 0 else PiecewiseCubic.from_data(
+                    m.numeric_data[m.numeric_adr[k]:m.numeric_adr[k] + m.numeric_size[k]])
+                self.couplings.append((dep, m.eq_obj2id[e], m.eq_data[e, :5].copy(), spline))
         self.dependent = {c[0] for c in self.couplings}
         self.independent = [n for n, j in self.joint.items() if j not in self.dependent]
         g = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, "ground")
@@ -70,13 +79,24 @@ class MjEvaluator:
             if qd is not None:
                 d.qvel[m.jnt_dofadr[j]] = qd[name]
                 d.qacc[m.jnt_dofadr[j]] = qdd[name]
-        for dep, ind, a in self.couplings:
-            x = d.qpos[m.jnt_qposadr[ind]] - m.qpos0[m.jnt_qposadr[ind]]
-            p = np.polynomial.Polynomial(a)
-            d.qpos[m.jnt_qposadr[dep]] = m.qpos0[m.jnt_qposadr[dep]] + p(x)
+        for coupling in self.couplings:
+            dep, ind = coupling[:2]
+            f0, f1, f2 = self._coupling(coupling)
             xd, xdd = d.qvel[m.jnt_dofadr[ind]], d.qacc[m.jnt_dofadr[ind]]
-            d.qvel[m.jnt_dofadr[dep]] = p.deriv(1)(x) * xd
-            d.qacc[m.jnt_dofadr[dep]] = p.deriv(2)(x) * xd**2 + p.deriv(1)(x) * xdd
+            d.qpos[m.jnt_qposadr[dep]] = f0
+            d.qvel[m.jnt_dofadr[dep]] = f1 * xd
+            d.qacc[m.jnt_dofadr[dep]] = f2 * xd**2 + f1 * xdd
+
+    def _coupling(self, coupling) -> tuple[float, float, float]:
+        """The dependent joint's value and its first two derivatives by the independent at the current qpos."""
+        m, d = self.m, self.d
+        dep, ind, a, spline = coupling
+        x = d.qpos[m.jnt_qposadr[ind]]
+        if spline is not None:
+            return tuple(float(spline.derivative(np.array(x), k)) for k in range(3))
+        p = np.polynomial.Polynomial(a)
+        dx = x - m.qpos0[m.jnt_qposadr[ind]]
+        return m.qpos0[m.jnt_qposadr[dep]] + p(dx), p.deriv(1)(dx), p.deriv(2)(dx)
 
     def to_ground(self, p_world: np.ndarray) -> np.ndarray:
         return (p_world - self.p_ground) @ self.R_ground
@@ -98,9 +118,9 @@ class MjEvaluator:
         self._set(q, qd, qdd)
         mujoco.mj_inverse(m, d)
         tau = {name: d.qfrc_inverse[m.jnt_dofadr[j]] for name, j in self.joint.items()}
-        for dep, ind, a in self.couplings:
-            x = d.qpos[m.jnt_qposadr[ind]] - m.qpos0[m.jnt_qposadr[ind]]
-            slope = np.polynomial.Polynomial(a).deriv(1)(x)
+        for coupling in self.couplings:
+            dep, ind = coupling[:2]
+            slope = self._coupling(coupling)[1]
             tau[mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_JOINT, ind)] += slope * d.qfrc_inverse[m.jnt_dofadr[dep]]
         return {n: tau[n] for n in self.independent}
 

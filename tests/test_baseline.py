@@ -45,14 +45,14 @@ CASES = {
     # subject01_Setup_InverseDynamics.xml: subject01_simbody.osim, subject01_walk1_ik.mot, 6 Hz,
     # subject01_walk1_grf.xml (ground_force_* -> calcn_r, 1_ground_force_* -> calcn_l).
     # Limits: the shipped output starts at 0.4 s, i.e. came from an IK file longer than the shipped one (0.5 s),
-    # so OpenSim's filter saw other end data; and the quartic knee coupling misses the SimmSpline's curvature
-    # (docs/osim-import.md: up to 2.8 N·m at random speeds). Measured: joints <= 0.98, pelvis <= 1.52.
+    # so OpenSim's filter saw other end data. (With the quartic knee coupling instead of the exact SimmSpline it
+    # was joints <= 0.98, pelvis <= 1.52.) Measured: joints <= 0.56, pelvis <= 0.83.
     "gait2392": Case("gait2392_subject01/models/subject01_simbody.osim", "gait2392_subject01/subject01_walk1_ik.mot",
                      "gait2392_subject01/subject01_walk1_grf.mot",
-                     "gait2392_subject01/reference_outputs/InverseDynamicsOutput.sto", None, False, 2.0, 3.0),
+                     "gait2392_subject01/reference_outputs/InverseDynamicsOutput.sto", None, False, 1.0, 1.5),
     # Moco example3DWalking: coordinates.sto + grf_walk.mot/grf_walk.xml (r -> calcn_r, l -> calcn_l). The upper
     # body matches to 1e-3 N·m only with a 6 Hz OpenSim filter, so that is what id_walk.sto used. Remaining:
-    # OpenSim's GCV smoothing of the GRF and the patella quartic (0.4 mm). Measured: joints <= 0.34, pelvis <= 0.57.
+    # OpenSim's GCV smoothing of the GRF. Measured: joints <= 0.34, pelvis <= 0.58.
     "rajagopal": Case("rajagopal_walk/moco_example3DWalking/subject_walk_scaled.osim",
                       "rajagopal_walk/moco_example3DWalking/coordinates.sto",
                       "rajagopal_walk/moco_example3DWalking/grf_walk.mot",

@@ -64,3 +64,12 @@ def test_wrong_state_width_is_a_clear_error():
     model = collocate.load_model(f"<mujoco><worldbody>{body}</worldbody></mujoco>")
     with pytest.raises(ModelError, match="expected 1 values per state"):
         model.inverse_dynamics([0.0, 0.0], [0.0, 0.0], [0.0, 0.0])
+
+
+def test_malformed_coupling_spline_names_the_numeric_element(tmp_path):
+    inner = '<joint name="a" type="hinge"/><body name="c"><joint name="b" type="slide"/>' \
+            '<inertial pos="0 0 0" mass="1" diaginertia="0.1 0.1 0.1"/></body>'
+    extra = ('<equality><joint joint1="b" joint2="a" polycoef="0 1 0 0 0"/></equality>'
+             '<custom><numeric name="collocate_coupling_b" data="0 1 2 3"/></custom>')
+    with pytest.raises(ModelError, match=r"bad_model\.xml.*collocate_coupling_b.*5 \+ 5"):
+        collocate.load_model(_write(tmp_path, inner, extra))

@@ -150,7 +150,7 @@ def test_cli_writes_mjcf_and_reports_fits(shared_data, tmp_path, capsys):
     rc = cli.main(["import-osim", str(shared_data / DATASETS["gait2392"][0]), "-o", str(out), "--lock"])
     assert rc == 0
     text = capsys.readouterr().out
-    assert "knee_r_translation1 = quartic(knee_angle_r): max fit error" in text
+    assert "knee_r_translation1 = spline(knee_angle_r): exact piecewise cubic" in text
     assert "dropped 92 forces" in text
     m = mujoco.MjModel.from_xml_path(str(out))
     assert m.njnt == 23 + 4  # 23 coordinates + 4 coupled knee translations, nothing locked

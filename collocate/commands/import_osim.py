@@ -28,9 +28,13 @@ def run(args) -> int:
           f"({', '.join(report.coordinates)})")
     if report.locked:
         print("locked: " + ", ".join(f"{n}={v:.4g}" for n, v in report.locked.items()))
+    shown = lambda error, unit: f"{error * 1e3:.3g} mm" if unit == "m" else f"{error:.3g} rad"  # noqa: E731
     for dependent, (independent, error, unit) in report.fit_errors.items():
-        shown = f"{error * 1e3:.3g} mm" if unit == "m" else f"{error:.3g} rad"
-        print(f"coupled {dependent} = quartic({independent}): max fit error {shown}")
+        if dependent in report.quartic_errors:
+            print(f"coupled {dependent} = spline({independent}): exact piecewise cubic (max error {shown(error, unit)}; "
+                  f"MuJoCo's own quartic polycoef: {shown(report.quartic_errors[dependent], unit)})")
+        else:
+            print(f"coupled {dependent} = quartic({independent}): max fit error {shown(error, unit)}")
     for notice in report.notices:
         print(f"notice: {notice}")
     return 0

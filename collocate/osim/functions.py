@@ -1,8 +1,8 @@
 """OpenSim one-argument functions (as used by TransformAxis and CoordinateCouplerConstraint) and quartic fits.
 
-Evaluation follows OpenSim 4's C++ implementations: ``SimmSpline`` is the Forsythe–Malcolm–Moler cubic
-spline (end third derivatives from divided differences) and ``NaturalCubicSpline`` the natural cubic
-spline, both extrapolated linearly with the end slopes; ``PiecewiseLinearFunction`` extrapolates its end
+Evaluation follows OpenSim 4's C++ implementations: ``SimmSpline`` and (despite its name) ``NaturalCubicSpline``
+are the Forsythe–Malcolm–Moler cubic spline (end third derivatives from divided differences), both
+extrapolated linearly with the end slopes; ``PiecewiseLinearFunction`` extrapolates its end
 segments; ``PolynomialFunction`` coefficients run from the highest power down; ``MultiplierFunction`` is
 ``scale * f``. Values are in the unit of the driven quantity (rad or m) and the argument in the coordinate's.
 """
@@ -21,30 +21,38 @@ _TINY = 1e-7  # OpenSim's TINY_NUMBER
 
 @dataclass(frozen=True)
 class Function:
-    """f(x) for an array x; ``linear`` is (slope, intercept) when f is exactly affine, else ``None``."""
+    """f(x) for an array x; ``linear`` is (slope, intercept) when f is exactly affine, else ``None``;
+    ``breaks`` the breakpoints (argument's unit) when f is a piecewise cubic polynomial — cubic between them and
+    beyond the ends (OpenSim's splines extrapolate linearly) —, ``()`` for one cubic, ``None`` otherwise."""
 
     kind: str
     evaluate: Callable[[np.ndarray], np.ndarray]
     linear: tuple[float, float] | None = None
+    breaks: tuple[float, ...] | None = None
 
     def __call__(self, x):
         return self.evaluate(np.asarray(x, dtype=float))
 
     def then(self, outer: "Function") -> "Function":
         """``outer(self(x))``."""
-        linear = None
+        linear, breaks = None, None
         if self.linear is not None and outer.linear is not None:
             (a, b), (c, d) = self.linear, outer.linear
             linear = (c * a, c * b + d)
-        return Function(f"{outer.kind}∘{self.kind}", lambda x: outer.evaluate(self.evaluate(x)), linear)
+        if outer.linear is not None:  # an affine map of a piecewise cubic keeps its breakpoints
+            breaks = self.breaks
+        elif self.linear is not None and outer.breaks is not None:  # a piecewise cubic of an affine argument
+            a, b = self.linear
+            breaks = () if a == 0 else tuple(sorted((x - b) / a for x in outer.breaks))
+        return Function(f"{outer.kind}∘{self.kind}", lambda x: outer.evaluate(self.evaluate(x)), linear, breaks)
 
 
 def constant(value: float) -> Function:
-    return Function("Constant", lambda x: np.full(np.shape(x), float(value)), (0.0, float(value)))
+    return Function("Constant", lambda x: np.full(np.shape(x), float(value)), (0.0, float(value)), ())
 
 
 def affine(slope: float, intercept: float) -> Function:
-    return Function("LinearFunction", lambda x: slope * x + intercept, (float(slope), float(intercept)))
+    return Function("LinearFunction", lambda x: slope * x + intercept, (float(slope), float(intercept)), ())
 
 
 def _cubic_piecewise(x, y, b, c, d) -> Callable[[np.ndarray], np.ndarray]:
@@ -102,15 +110,10 @@ def simm_spline(x: np.ndarray, y: np.ndarray) -> Callable[[np.ndarray], np.ndarr
 
 
 def natural_cubic_spline(x: np.ndarray, y: np.ndarray) -> Callable[[np.ndarray], np.ndarray]:
-    """Natural cubic spline (zero second derivative at both ends), linear outside with the end slopes."""
-    from scipy.interpolate import CubicSpline
-
-    spline = CubicSpline(x, y, bc_type="natural")
-    coef = spline.c  # (4, n-1): d, c, b, y per interval
-    b = np.append(coef[2], spline(x[-1], 1))
-    c = np.append(coef[1], 0.0)
-    d = np.append(coef[0], 0.0)
-    return _cubic_piecewise(x, y, b, c, d)
+    """OpenSim's ``NaturalCubicSpline``: despite its name, ``NaturalCubicSpline::calcCoefficients`` is the same
+    Forsythe–Malcolm–Moler algorithm as ``SimmSpline`` (end third derivatives from divided differences, not zero
+    end curvature), so it is evaluated the same way."""
+    return simm_spline(x, y)
 
 
 def piecewise_linear(x: np.ndarray, y: np.ndarray) -> Callable[[np.ndarray], np.ndarray]:
@@ -140,7 +143,7 @@ def parse_function(doc: OsimXml, el) -> Function:
         degree = coefficients.size - 1 - (nonzero[0] if nonzero.size else coefficients.size - 1)
         if degree <= 1:
             linear = (float(coefficients[-2]) if coefficients.size > 1 else 0.0, float(coefficients[-1]))
-        return Function(tag, lambda q, c=coefficients: np.polyval(c, q), linear)
+        return Function(tag, lambda q, c=coefficients: np.polyval(c, q), linear, () if degree <= 3 else None)
     if tag in ("SimmSpline", "NaturalCubicSpline", "PiecewiseLinearFunction"):
         x, y = doc.floats(el, "x"), doc.floats(el, "y")
         if x.size != y.size or x.size < 2 or np.any(np.diff(x) <= 0):
@@ -150,7 +153,7 @@ def parse_function(doc: OsimXml, el) -> Function:
             return affine(slope, y[0] - slope * x[0])
         builder = {"SimmSpline": simm_spline, "NaturalCubicSpline": natural_cubic_spline,
                    "PiecewiseLinearFunction": piecewise_linear}[tag]
-        return Function(tag, builder(x, y))
+        return Function(tag, builder(x, y), None, tuple(float(v) for v in x))
     if tag == "MultiplierFunction":
         inner = _only_child(doc, el, "function")
         scale = doc.floats(el, "scale", 1, default="1")[0]

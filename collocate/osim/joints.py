@@ -1,4 +1,5 @@
-"""OpenSim bodies and joints → MuJoCo bodies (offset pos/quat), joints and quartic couplings.
+"""OpenSim bodies and joints → MuJoCo bodies (offset pos/quat), joints and couplings (quartic, plus the exact
+piecewise cubic where the quartic is not exact).
 
 Semantics used (OpenSim 4 / Simbody):
 * a joint places the child body B relative to the parent body P as ``X_PB = X_PF · X_FM(q) · X_BC⁻¹``, with
@@ -20,11 +21,21 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .functions import Function, QuarticFit, affine, constant, fit_quartic, function_child, parse_function
+from ..couplings import PiecewiseCubic
+from .functions import (
+    Function,
+    QuarticFit,
+    affine,
+    constant,
+    fit_quartic,
+    function_child,
+    parse_function,
+)
 from .osimxml import OsimXml
 
 SUPPORTED_JOINTS = ("CustomJoint", "PinJoint", "WeldJoint", "UniversalJoint", "BallJoint", "FreeJoint")
 _X, _Y, _Z = np.eye(3)
+EXACT = 1e-12  # a quartic fit error (rad or m) below this is exact: no spline stored
 
 
 def rotation(axis: np.ndarray, angle: float) -> np.ndarray:
@@ -86,12 +97,20 @@ class MjJoint:
 
 @dataclass
 class Coupling:
-    """``dependent - ref_dep = fit(independent)``: a quartic joint equality (polycoef)."""
+    """``dependent - ref_dep = fit(independent)``: a quartic joint equality (polycoef), and where the quartic is
+    not exact and the OpenSim function is a piecewise cubic (splines), that cubic (``spline``, what collocate uses).
+    ``max_error``: the largest |error| of what collocate uses over the independent's range (rad or m)."""
 
     dependent: str
     independent: str
     fit: QuarticFit
     unit: str
+    spline: PiecewiseCubic | None = None
+    spline_error: float = 0.0
+
+    @property
+    def max_error(self) -> float:
+        return self.spline_error if self.spline is not None else self.fit.max_error
 
 
 @dataclass
@@ -226,8 +245,14 @@ def _mj_joint(ax: _Axis, axis_B: np.ndarray, pos_B: np.ndarray, coordinates, pri
         return MjJoint(ax.independent, kind, np.sign(slope) * axis_B, pos_B, 0.0, coord.range)
     name = f"{joint_name}_{ax.label}"
     y0 = float(ax.value(np.array(0.0)))
-    fit = fit_quartic(ax.value, coord.range[0], coord.range[1], y0)
-    couplings.append(Coupling(name, ax.independent, fit, "rad" if kind == "hinge" else "m"))
+    lo, hi = coord.range
+    fit = fit_quartic(ax.value, lo, hi, y0)
+    coupling = Coupling(name, ax.independent, fit, "rad" if kind == "hinge" else "m")
+    if fit.max_error > EXACT and ax.value.breaks is not None:
+        coupling.spline = PiecewiseCubic.interpolate(ax.value, ax.value.breaks, lo, hi)
+        grid = np.linspace(lo, hi, 4001)
+        coupling.spline_error = float(np.max(np.abs(coupling.spline.derivative(grid) - ax.value(grid))))
+    couplings.append(coupling)
     return MjJoint(name, kind, axis_B, pos_B, y0, None)
 
 

@@ -8,6 +8,8 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.spatial.transform import Rotation
 
+from ..couplings import SPLINE_PREFIX
+
 GROUND_QUAT = "0.7071067811865476 0.7071067811865476 0 0"  # +90° about world X: ground Y → world Z
 _GROUND_TO_WORLD = Rotation.from_quat([0.7071067811865476, 0, 0, 0.7071067811865476]).as_matrix()
 MAX_BODY_DOFS = 6  # MuJoCo allows at most 6 DOFs per body
@@ -79,6 +81,11 @@ def write_mjcf_text(*, model_name, gravity, ground, bodies, inertials, links, ma
         for c in couplings:
             ET.SubElement(equality, "joint", name=f"couple_{c.dependent}", joint1=c.dependent, joint2=c.independent,
                           polycoef=_num(c.fit.coefficients))
+        splines = [c for c in couplings if c.spline is not None]
+        if splines:
+            custom = ET.SubElement(root, "custom")
+            for c in splines:
+                ET.SubElement(custom, "numeric", name=SPLINE_PREFIX + c.dependent, data=" ".join(repr(float(v)) for v in c.spline.data))
     if actuators:
         actuator = ET.SubElement(root, "actuator")
         for a in actuators:
