@@ -26,7 +26,6 @@ import statistics
 import subprocess
 import sys
 import tempfile
-import time
 from pathlib import Path
 
 import numpy as np
@@ -157,26 +156,21 @@ def _allow_models_without_knee_adduction() -> None:
 
 
 def compare_one(name: str, scheme: str, workdir: Path, threads: int = 2, moco_hessian: str = "limited-memory",
-                moco_sparsity: str | None = None) -> dict:
+                moco_sparsity: str | None = None, compile_kernels: bool = False) -> dict:
     """Solve one trial and scheme on both sides; one table row."""
     from collocate import analysis
     from collocate.problem_file import load_problem
-    from collocate.solution import Solution
-    from collocate.solve import peak_memory_mb, prepare, run_ipopt
-    from collocate.transcription import GRAVITY, transcribe
+    from collocate.solve import solve
+    from collocate.transcription import GRAVITY
 
     _allow_models_without_knee_adduction()
     model_path, prep = comparison_model(name, workdir)
     problem = load_problem(_problem_file(name, workdir), problem_overrides(name, scheme, model_path, affected_side(name)))
 
-    # --- collocate ---
-    t0 = time.perf_counter()
-    setup = prepare(problem)
-    tr = transcribe(setup.ocp, parallel="thread", threads=threads)
-    build_s = time.perf_counter() - t0
-    options = {**problem.solver, "print_level": 0}
-    result = run_ipopt(tr, options)
-    sol = Solution.from_result(setup, tr, result, build_s, peak_memory_mb())
+    # --- collocate: its own pipeline (Hermite–Simpson warm-started from trapezoidal, that time included) ---
+    sol = solve(problem, verbose=False, parallel="thread", threads=threads, compile_kernels=compile_kernels)
+    setup, tr, build_s = sol.setup, sol.transcription, sol.build_seconds
+    options = {**problem.solver}
     ocp, model = setup.ocp, setup.model
     n = model.n
 
@@ -235,8 +229,9 @@ def compare_one(name: str, scheme: str, workdir: Path, threads: int = 2, moco_he
     dyn_rows = np.abs(g[:n * sol.times.size])
     row = {"trial": name, "scheme": scheme, "side": problem.affected_side, "intervals": setup.intervals,
            "window_s": [setup.start, setup.end],
-           "collocate": {"status": sol.status, "build_s": build_s, "solve_s": sol.solve_seconds,
-                         "iterations": sol.iterations, "objective": sol.objective, "terms": sol.terms},
+           "collocate": {"status": sol.status, "build_s": build_s, "compiled_kernels": compile_kernels, "solve_s": sol.solve_seconds,
+                         "iterations": sol.iterations, "objective": sol.objective, "terms": sol.terms,
+                         "profile": sol.profile},
            "moco": {"status": moco["status"], "build_s": moco_build, "solve_s": moco_solve,
                     "iterations": moco["iterations"], "objective": moco["objective"], "terms": moco["terms"],
                     "solver_duration_s": moco["solver_duration_s"], "hessian": moco_hessian},
@@ -278,6 +273,8 @@ def main(argv=None):
                              "CasADi's Hessian sparsity colouring of Moco's callbacks before Ipopt starts)")
     parser.add_argument("--moco-sparsity", choices=["none", "random", "initial-guess"],
                         help="Moco's optim_sparsity_detection (default: Moco's default, 'none')")
+    parser.add_argument("--compile-kernels", action="store_true",
+                        help="collocate with compiled per-point kernels (cached; the first build per model takes minutes)")
     parser.add_argument("--json", action="store_true")
     args = parser.parse_args(argv)
     workdir = Path(args.workdir or tempfile.mkdtemp(prefix="vs_moco_"))
@@ -289,7 +286,7 @@ def main(argv=None):
         for name in args.trials.split(","):
             try:
                 row = compare_one(name, scheme, workdir, args.threads, args.moco_hessian,
-                                  args.moco_sparsity)
+                                  args.moco_sparsity, args.compile_kernels)
             except Exception as exc:  # one failed comparison does not hide the others
                 row = {"trial": name, "scheme": scheme, "error": f"{type(exc).__name__}: {str(exc)[-500:]}"}
             rows.append(row)

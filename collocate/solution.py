@@ -47,6 +47,7 @@ class Solution:
     solve_seconds: float
     peak_memory_mb: float
     violated: list = field(default_factory=list)
+    profile: dict = field(default_factory=dict)  # where the time went (collocate.profile.build_profile)
     _memo: dict = field(default_factory=dict, repr=False, compare=False)  # derived tables, computed once
 
     def _once(self, key: str, compute):
@@ -55,7 +56,7 @@ class Solution:
         return self._memo[key]
 
     @classmethod
-    def from_result(cls, setup, tr, result, build_seconds, peak_memory_mb):
+    def from_result(cls, setup, tr, result, build_seconds, peak_memory_mb, profile=None):
         values = tr.unpack(result.x)
         tracking, effort = (float(v) for v in tr.cost_terms(result.x))
         g = np.array(ca.Function("g", [tr.nlp["x"]], [tr.nlp["g"]])(result.x)).ravel()
@@ -65,7 +66,7 @@ class Solution:
         return cls(setup, tr, tr.times, values["q"], values["u"], values["a"], values["e"], result.status,
                    result.success, result.iterations, result.objective,
                    {"tracking": tracking, "effort": effort}, build_seconds, result.solve_seconds, peak_memory_mb,
-                   violated)
+                   violated, profile or {})
 
     @property
     def model(self):
@@ -253,6 +254,7 @@ def summary_dict(solution: Solution, log: Path | None = None) -> dict:
         "build_seconds": solution.build_seconds,
         "solve_seconds": solution.solve_seconds,
         "peak_memory_mb": solution.peak_memory_mb,
+        "profile": solution.profile,
         "violated_constraints": solution.violated,
         "versions": {"collocate": __version__, "casadi": ca.__version__, "ipopt": _ipopt_version(log),
                      "mujoco": mujoco.__version__, "python": platform.python_version()},

@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import os
 import resource
+import tempfile
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -216,15 +217,22 @@ class IpoptResult:
     solve_seconds: float
     objective: float
     stats: dict
+    setup_seconds: float = 0.0  # building the nlpsol (Ipopt interface, derivative functions)
+    timing: dict = field(default_factory=dict)  # Ipopt's timing statistics (collocate.profile.ipopt_timing)
 
 
 def run_ipopt(tr: Transcription, options: dict | None = None, log_file: str | os.PathLike | None = None,
               print_time: bool = False) -> IpoptResult:
-    """Solve the transcribed NLP with Ipopt (exact Hessian by default)."""
+    """Solve the transcribed NLP with Ipopt (exact Hessian by default). With a ``log_file`` the full Ipopt log,
+    timing statistics included, is written there and read back into ``IpoptResult.timing``."""
+    from .profile import ipopt_timing
+
     ipopt = {**IPOPT_DEFAULTS, **(options or {})}
     if log_file is not None:
         ipopt["output_file"] = os.fspath(log_file)
         ipopt["file_print_level"] = 5
+        ipopt.setdefault("print_timing_statistics", "yes")
+    t_setup = time.perf_counter()
     solver = ca.nlpsol("solver", "ipopt", tr.nlp, {**tr.derivatives, "ipopt": ipopt, "print_time": print_time})
     t0 = time.perf_counter()
     sol = solver(x0=tr.x0, lbx=tr.lbx, ubx=tr.ubx, lbg=tr.lbg, ubg=tr.ubg)
@@ -232,7 +240,7 @@ def run_ipopt(tr: Transcription, options: dict | None = None, log_file: str | os
     stats = solver.stats()
     return IpoptResult(np.array(sol["x"]).ravel(), stats.get("return_status", "unknown"),
                        bool(stats.get("success", False)), int(stats.get("iter_count", -1)), elapsed,
-                       float(sol["f"]), stats)
+                       float(sol["f"]), stats, t0 - t_setup, ipopt_timing(log_file) if log_file else {})
 
 
 def peak_memory_mb() -> float:
@@ -270,18 +278,21 @@ def _trapezoidal_warm_start(setup: Setup, tr: Transcription, options: dict, para
 
 def solve(problem: Problem, output_dir: str | os.PathLike | None = None, *, parallel: str = "thread",
           threads: int = DEFAULT_THREADS, verbose: bool = True, warm_start: bool = True,
-          compile_kernels: bool = False):
+          compile_kernels: bool = False, profile: bool = False):
     """Solve ``problem``; write the outputs to ``output_dir`` when given. Returns a :class:`Solution`.
 
     Hermite–Simpson starts from the trapezoidal solution on the same mesh (``warm_start``): from the IK guess
     it took 80–160 iterations on real data, against 9–48 for trapezoidal. ``compile_kernels``: evaluate the
-    per-point derivative kernels as compiled C, built once per model and cached (:mod:`collocate.kernels`)."""
+    per-point derivative kernels as compiled C, built once per model and cached (:mod:`collocate.kernels`).
+    ``profile``: print where the time went (:mod:`collocate.profile`; always in ``Solution.profile``)."""
+    from .profile import build_profile, format_profile
     from .solution import Solution, write_outputs
 
     t0 = time.perf_counter()
     setup = prepare(problem)
+    t1 = time.perf_counter()
     tr = transcribe(setup.ocp, parallel=parallel, threads=threads, compile_kernels=compile_kernels)
-    build_seconds = time.perf_counter() - t0
+    stages = {"problem and data": t1 - t0, "transcription": time.perf_counter() - t1}
     if verbose:
         print(tr.describe())
     out = Path(output_dir) if output_dir is not None else None
@@ -292,13 +303,20 @@ def solve(problem: Problem, output_dir: str | os.PathLike | None = None, *, para
         options.setdefault("print_level", 0)
     if setup.ocp.scheme == "hermite-simpson" and warm_start:
         tr.x0 = _trapezoidal_warm_start(setup, tr, options, parallel, threads, compile_kernels)
-    result = run_ipopt(tr, options, out / "ipopt.log" if out is not None else None)
+    with tempfile.TemporaryDirectory() as scratch:
+        log = out / "ipopt.log" if out is not None else Path(scratch) / "ipopt.log"
+        result = run_ipopt(tr, options, log)
+    stages["solver setup"] = result.setup_seconds
+    timings = build_profile(stages, result.stats, result.solve_seconds, result.iterations, result.timing,
+                            tr.warm_start_seconds)
     result.solve_seconds += tr.warm_start_seconds
-    solution = Solution.from_result(setup, tr, result, build_seconds, peak_memory_mb())
+    solution = Solution.from_result(setup, tr, result, sum(stages.values()), peak_memory_mb(), timings)
     if out is not None:
         write_outputs(solution, out)
     if verbose:
         print(solution.headline())
+    if profile:
+        print(format_profile(timings))
     return solution
 
 

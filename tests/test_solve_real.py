@@ -142,6 +142,24 @@ def test_summary_has_the_documented_keys(rcnl_kam):
     assert "/work/" not in (out / "summary.json").read_text()  # no machine-specific absolute paths
 
 
+def test_profile_accounts_for_the_solve(rcnl_kam):
+    """summary.json["profile"]: evaluations of the five NLP functions (CasADi's counts), MUMPS from Ipopt's own
+    timing table; the parts add up to the solve time and the stages to the build time."""
+    _, summary, _ = rcnl_kam
+    profile = summary["profile"]
+    solve = profile["solve"]
+    assert solve["iterations"] == summary["iterations"]
+    calls = {k: v["calls"] for k, v in solve["function_evaluations"]["by_function"].items()}
+    assert set(calls) == {"nlp_f", "nlp_g", "nlp_grad_f", "nlp_jac_g", "nlp_hess_l"}
+    assert calls["nlp_hess_l"] == summary["iterations"]  # one Hessian per iteration (no restoration phase here)
+    linear = solve["linear_algebra"]
+    assert linear["seconds"] > 0 and "LinearSystemFactorization" in linear["by_step"]
+    parts = solve["function_evaluations"]["seconds"] + linear["seconds"]
+    assert 0 < parts <= solve["seconds"] * 1.02 and solve["other_ipopt"] >= -0.02 * solve["seconds"]
+    assert profile["build"]["seconds"] == pytest.approx(summary["build_seconds"], rel=1e-9)
+    assert set(profile["build"]["stages"]) == {"problem and data", "transcription", "solver setup"}
+
+
 @requires_opensim
 def test_outputs_read_back_with_opensim(rcnl_kam):
     solution, _, out = rcnl_kam

@@ -17,6 +17,9 @@ def add_arguments(parser):
     parser.add_argument("--compile-kernels", action="store_true",
                         help="evaluate the per-point derivative kernels as compiled C (built once per model with "
                              "the C compiler, minutes; cached in $COLLOCATE_CACHE or ~/.cache/collocate)")
+    parser.add_argument("--profile", action="store_true",
+                        help="print where the time went: build stages, function evaluations by kind, linear algebra, "
+                             "per iteration (also in summary.json under 'profile')")
     parser.add_argument("--threads", type=int, default=None,
                         help="threads for evaluating the per-point kernels (default: the cores, at most 4)")
 
@@ -31,6 +34,6 @@ def run(args) -> int:
 
     threads = args.threads or DEFAULT_THREADS
     solution = solve(problem, out, verbose=not args.quiet, parallel="thread" if threads > 1 else "serial",
-                     threads=threads, compile_kernels=args.compile_kernels)
+                     threads=threads, compile_kernels=args.compile_kernels, profile=args.profile)
     print(f"outputs in {out}")
     return 0 if solution.success else 1
