@@ -153,8 +153,10 @@ def solve(cfg: dict) -> dict:
     solver = study.initCasADiSolver()
     solver.set_num_mesh_intervals(cfg["intervals"])
     solver.set_transcription_scheme(cfg["scheme"])
-    solver.set_multibody_dynamics_mode("implicit")
-    solver.set_implicit_multibody_acceleration_bounds(osim.MocoBounds(*cfg["accel_bounds"]))
+    mode = cfg.get("dynamics_mode", "implicit")
+    solver.set_multibody_dynamics_mode(mode)
+    if mode == "implicit":
+        solver.set_implicit_multibody_acceleration_bounds(osim.MocoBounds(*cfg["accel_bounds"]))
     solver.set_optim_convergence_tolerance(cfg["tolerance"])
     solver.set_optim_constraint_tolerance(cfg["constraint_tolerance"])
     solver.set_optim_hessian_approximation(cfg.get("hessian", "limited-memory"))
@@ -200,7 +202,7 @@ def solve(cfg: dict) -> dict:
     dnames = list(solution.getDerivativeNames())
     derivs = solution.getDerivativesTrajectoryMat() if dnames else np.zeros((len(times), 0))
     a_sol = np.column_stack([derivs[:, [d.rsplit("/", 1)[0] for d in dnames].index(path[c])] for c in coords]) \
-        if dnames else np.zeros_like(q_sol)
+        if dnames else np.gradient(u_sol, np.asarray(times).ravel(), axis=0)  # explicit mode: no q̈ variables
     vec = lambda names: osim.StdVectorString(names)  # noqa: E731
     grf = osim.createExternalLoadsTableForGait(model, solution, vec(cfg["force_names"]["right"]),
                                                vec(cfg["force_names"]["left"]))

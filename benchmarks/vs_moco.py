@@ -54,7 +54,7 @@ def _run_moco(command: str, cfg: dict, workdir: Path, tag: str) -> tuple[dict, s
     config.write_text(json.dumps(cfg, default=lambda a: np.asarray(a).tolist()))
     with open(log, "w") as out:
         proc = subprocess.run(["stdbuf", "-oL", sys.executable, str(MOCO_SIDE), command, str(config), str(result)],
-                              stdout=out, stderr=subprocess.STDOUT, text=True)
+                              stdout=out, stderr=subprocess.STDOUT, text=True, cwd=workdir)  # Moco's stop files
     text = log.read_text()
     if proc.returncode != 0 or not result.exists():
         raise RuntimeError(f"moco_side {command} failed (rc={proc.returncode}); log {log}:\n{text[-3000:]}")
@@ -156,7 +156,8 @@ def _allow_models_without_knee_adduction() -> None:
 
 
 def compare_one(name: str, scheme: str, workdir: Path, threads: int = 2, moco_hessian: str = "limited-memory",
-                moco_sparsity: str | None = None, compile_kernels: bool = False) -> dict:
+                moco_sparsity: str | None = None, compile_kernels: bool = False,
+                moco_mode: str = "explicit") -> dict:
     """Solve one trial and scheme on both sides; one table row."""
     from collocate import analysis
     from collocate.problem_file import load_problem
@@ -194,7 +195,7 @@ def compare_one(name: str, scheme: str, workdir: Path, threads: int = 2, moco_he
            "accel_bounds": a_bounds, "tolerance": problem.solver.get("tolerance", options.get("tol", 1e-4)),
            "constraint_tolerance": options.get("constr_viol_tol", 1e-4),
            "max_iterations": options.get("max_iter", 1000), "threads": threads, "hessian": moco_hessian,
-           "sparsity_detection": moco_sparsity,
+           "sparsity_detection": moco_sparsity, "dynamics_mode": moco_mode,
            "guess": {"time": grid, "q": q_ref, "u": u_ref, "a": a_ref,
                      "e": np.clip(ocp.guess_excitation(grid), -1, 1)},
            "force_names": prep["force_names"]}
@@ -234,7 +235,8 @@ def compare_one(name: str, scheme: str, workdir: Path, threads: int = 2, moco_he
                          "profile": sol.profile},
            "moco": {"status": moco["status"], "build_s": moco_build, "solve_s": moco_solve,
                     "iterations": moco["iterations"], "objective": moco["objective"], "terms": moco["terms"],
-                    "solver_duration_s": moco["solver_duration_s"], "hessian": moco_hessian},
+                    "solver_duration_s": moco["solver_duration_s"], "hessian": moco_hessian,
+                    "sparsity_detection": moco_sparsity or "none", "dynamics_mode": moco_mode},
            "objective_diff_pct": 100 * (moco["objective"] - sol.objective) / sol.objective,
            "joint_angle_rms_deg": angle_rms, "vertical_grf_rms_pct_bw": grf_rms,
            "ratio": moco_solve / sol.solve_seconds,
@@ -273,6 +275,9 @@ def main(argv=None):
                              "CasADi's Hessian sparsity colouring of Moco's callbacks before Ipopt starts)")
     parser.add_argument("--moco-sparsity", choices=["none", "random", "initial-guess"],
                         help="Moco's optim_sparsity_detection (default: Moco's default, 'none')")
+    parser.add_argument("--moco-dynamics-mode", default="explicit", choices=["explicit", "implicit"],
+                        help="Moco's multibody_dynamics_mode (default: Moco's default, explicit; both give the same "
+                             "discretized optimum: q̈ = forward dynamics at every point)")
     parser.add_argument("--compile-kernels", action="store_true",
                         help="collocate with compiled per-point kernels (cached; the first build per model takes minutes)")
     parser.add_argument("--json", action="store_true")
@@ -286,7 +291,7 @@ def main(argv=None):
         for name in args.trials.split(","):
             try:
                 row = compare_one(name, scheme, workdir, args.threads, args.moco_hessian,
-                                  args.moco_sparsity, args.compile_kernels)
+                                  args.moco_sparsity, args.compile_kernels, args.moco_dynamics_mode)
             except Exception as exc:  # one failed comparison does not hide the others
                 row = {"trial": name, "scheme": scheme, "error": f"{type(exc).__name__}: {str(exc)[-500:]}"}
             rows.append(row)

@@ -54,8 +54,9 @@ def _build(fn: ca.Function, library: Path, flags, compiler: str) -> None:
     library.parent.mkdir(parents=True, exist_ok=True)
     with tempfile.TemporaryDirectory() as tmp:
         source = Path(tmp) / f"{fn.name()}.c"
-        fn.generate(str(source.name), {"with_header": False})
-        shutil.move(source.name, source)
+        generator = ca.CodeGenerator(source.name, {"with_header": False})
+        generator.add(fn)
+        generator.generate(tmp + os.sep)  # in the private folder: concurrent builds never share a file
         partial = Path(tmp) / library.name
         run = subprocess.run([compiler, *flags, str(source), "-o", str(partial), "-lm"], capture_output=True, text=True)
         if run.returncode != 0:

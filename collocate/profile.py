@@ -21,9 +21,13 @@ FUNCTIONS = {
     "nlp_grad_f": "objective gradient",
     "nlp_f": "objective",
 }
-#: Ipopt timing-statistics rows that are the linear algebra (MUMPS)
-LINEAR_ALGEBRA = ("LinearSystemSymbolicFactorization", "LinearSystemFactorization", "LinearSystemBackSolve",
-                  "LinearSystemScaling", "LinearSystemStructureConverter")
+#: Ipopt's timing row of every solve with the augmented (KKT) system, wherever it is called from (search
+#: directions, the adaptive barrier update's probing, multiplier initialization): the linear algebra. With MUMPS
+#: the numeric factorization happens inside it (Ipopt's own LinearSystemFactorization row stays 0).
+LINEAR_ALGEBRA = "StdAugSystemSolverMultiSolve"
+#: its parts that Ipopt times separately
+LINEAR_ALGEBRA_PARTS = ("LinearSystemSymbolicFactorization", "LinearSystemFactorization", "LinearSystemBackSolve",
+                        "LinearSystemScaling", "LinearSystemStructureConverter")
 _ROW = re.compile(r"^\s*(\w+)\.*:\s+[0-9.eE+-]+ \(sys:\s+[0-9.eE+-]+ wall:\s+([0-9.eE+-]+)\)")
 
 
@@ -55,8 +59,8 @@ def build_profile(stages: dict[str, float], stats: dict, solve_seconds: float, i
             evaluations[name] = {"what": label, "seconds": seconds, "calls": calls,
                                  "ms_per_call": 1e3 * seconds / calls}
     eval_total = sum(e["seconds"] for e in evaluations.values())
-    linear = {name: timing[name] for name in LINEAR_ALGEBRA if name in timing}
-    linear_total = sum(linear.values()) if linear else None
+    linear = {name: timing[name] for name in LINEAR_ALGEBRA_PARTS if name in timing}
+    linear_total = timing.get(LINEAR_ALGEBRA)
     other = solve_seconds - eval_total - (linear_total or 0.0)
     return {
         "build": {"seconds": sum(stages.values()), "stages": stages},
@@ -91,9 +95,9 @@ def format_profile(profile: dict) -> str:
     if la["seconds"] is None:
         lines.append("    linear algebra           n/a      (no Ipopt timing statistics in the log)")
     else:
+        parts = ", ".join(f"{k.removeprefix('LinearSystem')} {v:.2f}" for k, v in la["by_step"].items() if v >= 0.005)
         lines.append(f"    linear algebra (MUMPS) {la['seconds']:7.2f}  {pct(la['seconds'])}  "
-                     + ", ".join(f"{k.removeprefix('LinearSystem')} {v:.2f}" for k, v in la["by_step"].items()
-                                 if v >= 0.005))
+                     f"(KKT solves incl. factorization{'; of which ' + parts if parts else ''})")
     lines.append(f"    other Ipopt            {solve['other_ipopt']:7.2f}  {pct(solve['other_ipopt'])}  "
-                 "(line search, iterate updates, residuals)")
+                 "(line search, iterate updates, residuals, printing)")
     return "\n".join(lines)

@@ -227,6 +227,10 @@ def run_ipopt(tr: Transcription, options: dict | None = None, log_file: str | os
     timing statistics included, is written there and read back into ``IpoptResult.timing``."""
     from .profile import ipopt_timing
 
+    # MUMPS's BLAS (CasADi's OpenBLAS, loaded with the Ipopt plugin) threads spin on this machine's 2 cores: one
+    # BLAS thread made the RCNL trapezoidal solve 1.40 s instead of 1.62-1.87 s. Set before the first Ipopt of
+    # the process (OpenBLAS reads it when it loads); an explicit OPENBLAS_NUM_THREADS wins.
+    os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
     ipopt = {**IPOPT_DEFAULTS, **(options or {})}
     if log_file is not None:
         ipopt["output_file"] = os.fspath(log_file)

@@ -18,6 +18,8 @@ or 100 N·m (unactuated rotations), so the NLP does not depend on units.
 
 from __future__ import annotations
 
+import functools
+
 import time
 from dataclasses import dataclass, field
 
@@ -204,6 +206,20 @@ def derivative_kernels(kernel: ca.Function) -> dict:
     }
 
 
+@functools.lru_cache(maxsize=8)
+def model_kernels(model: Model, compile_kernels: bool = False) -> tuple[ca.Function, dict]:
+    """The point kernel and its derivative kernels (compiled when asked), built once per model and process: they
+    depend on the model only, so a second problem or scheme on the same model (Hermite–Simpson's trapezoidal warm
+    start, a study) reuses them."""
+    kernel = point_kernel(model)
+    kernels = derivative_kernels(kernel)
+    if compile_kernels:
+        from .kernels import compiled
+
+        kernels = {name: compiled(fn) for name, fn in kernels.items()}
+    return kernel, kernels
+
+
 def _map(fn: ca.Function, points: int, parallel: str, threads: int) -> ca.Function:
     return fn.map(points, "thread", threads) if parallel == "thread" and threads > 1 else fn.map(points)
 
@@ -227,7 +243,7 @@ def transcribe(ocp: TrackingOCP, parallel: str = "serial", threads: int = 1,
     M = times.size
     q_ref, u_ref, a_ref = ocp.reference(times)
     scale = _variable_scales(model, q_ref, u_ref, a_ref, na)
-    kernel = point_kernel(model)
+    kernel, kernels = model_kernels(model, compile_kernels)
     PAR = ca.DM(kernel_parameters(ocp, scale))
     grf_ref = (ocp.measured_grf(times).reshape(M, -1, order="F") if ocp.grf_weight
                else np.zeros((M, 3 * len(model.feet))))
@@ -243,11 +259,6 @@ def transcribe(ocp: TrackingOCP, parallel: str = "serial", threads: int = 1,
     g = ca.vertcat(ca.vec(dyn), defects)
     names = [f"dynamics[{model.coordinate_names[i]}]@{k}" for k in range(M) for i in range(n)] + defect_names
     nlp = {"x": x, "f": cost_tracking + cost_effort, "g": g}
-    kernels = derivative_kernels(kernel)
-    if compile_kernels:
-        from .kernels import compiled
-
-        kernels = {name: compiled(fn) for name, fn in kernels.items()}
     derivatives = _derivative_functions(x, X, REF, PAR, defects, kernels, weights, n, nx, M, parallel, threads)
     lbx, ubx = _bounds(ocp, times, q_ref, u_ref, a_ref, scale)
     x0 = _guess(ocp, times, q_ref, u_ref, a_ref, scale)

@@ -21,7 +21,7 @@ def test_timing_table_and_profile_from_a_real_ipopt_log(tmp_path):
     log = tmp_path / "ipopt.log"
     stats = _rosenbrock(log)
     timing = ipopt_timing(log)
-    assert {"OverallAlgorithm", "LinearSystemFactorization", "LinearSystemBackSolve"} <= set(timing)
+    assert {"OverallAlgorithm", "StdAugSystemSolverMultiSolve", "LinearSystemBackSolve"} <= set(timing)
     assert all(v >= 0 for v in timing.values())
     profile = build_profile({"transcription": 0.5}, stats, timing["OverallAlgorithm"], stats["iter_count"], timing)
     fe = profile["solve"]["function_evaluations"]["by_function"]

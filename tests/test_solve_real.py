@@ -153,7 +153,7 @@ def test_profile_accounts_for_the_solve(rcnl_kam):
     assert set(calls) == {"nlp_f", "nlp_g", "nlp_grad_f", "nlp_jac_g", "nlp_hess_l"}
     assert calls["nlp_hess_l"] == summary["iterations"]  # one Hessian per iteration (no restoration phase here)
     linear = solve["linear_algebra"]
-    assert linear["seconds"] > 0 and "LinearSystemFactorization" in linear["by_step"]
+    assert linear["seconds"] > 0 and linear["seconds"] >= linear["by_step"]["LinearSystemBackSolve"]
     parts = solve["function_evaluations"]["seconds"] + linear["seconds"]
     assert 0 < parts <= solve["seconds"] * 1.02 and solve["other_ipopt"] >= -0.02 * solve["seconds"]
     assert profile["build"]["seconds"] == pytest.approx(summary["build_seconds"], rel=1e-9)
