@@ -49,12 +49,23 @@ TRIALS = {
 GRID_S = 0.001  # reference / guess grid handed to Moco (s)
 
 
-def _run_moco(command: str, cfg: dict, workdir: Path, tag: str) -> tuple[dict, str]:
+def _run_moco(command: str, cfg: dict, workdir: Path, tag: str, limit_s: float | None = None) -> tuple[dict, str]:
+    """Run ``moco_side.py command`` in a subprocess (in ``workdir``, where Moco writes its stop file). After
+    ``limit_s`` seconds Moco is asked to stop by deleting its ``delete_this_to_stop_optimization_*.txt`` file: it
+    then returns its current iterate, reported as not converged."""
     config, result, log = (workdir / f"{tag}.{k}" for k in ("config.json", "result.json", "log"))
     config.write_text(json.dumps(cfg, default=lambda a: np.asarray(a).tolist()))
+    for old in workdir.glob("delete_this_to_stop_optimization*"):
+        old.unlink()
     with open(log, "w") as out:
-        proc = subprocess.run(["stdbuf", "-oL", sys.executable, str(MOCO_SIDE), command, str(config), str(result)],
-                              stdout=out, stderr=subprocess.STDOUT, text=True, cwd=workdir)  # Moco's stop files
+        proc = subprocess.Popen(["stdbuf", "-oL", sys.executable, str(MOCO_SIDE), command, str(config), str(result)],
+                                stdout=out, stderr=subprocess.STDOUT, text=True, cwd=workdir)
+        try:
+            proc.wait(timeout=limit_s)
+        except subprocess.TimeoutExpired:
+            for stop in workdir.glob("delete_this_to_stop_optimization*"):
+                stop.unlink()
+            proc.wait()
     text = log.read_text()
     if proc.returncode != 0 or not result.exists():
         raise RuntimeError(f"moco_side {command} failed (rc={proc.returncode}); log {log}:\n{text[-3000:]}")
@@ -133,44 +144,24 @@ def _ipopt_seconds(log: str) -> float | None:
     return float(found[-1]) if found else None
 
 
-def _allow_models_without_knee_adduction() -> None:
-    """collocate.solve.prepare computes the trial's KAM, which needs a ``knee_adduction`` coordinate; the
-    comparison models have none (no OpenSim equivalent of --add-knee-dofs). The KAM is not part of this cost
-    (no effort factors), so it is reported as NaN here instead of failing."""
-    from collocate import analysis
-
-    original = analysis.external_knee_moments_from_forces
-    if getattr(original, "vs_moco", False):
-        return
-
-    def moments(model, tau, side):
-        if f"knee_adduction_{analysis.SUFFIX[side]}" in model.coordinate_names:
-            return original(model, tau, side)
-        tau = np.atleast_2d(np.asarray(tau, float))
-        s = analysis.SUFFIX[side]
-        sign = analysis.coordinate_sign(model, f"knee_angle_{s}", side, "flexion")
-        return {"kam": np.full(tau.shape[0], np.nan), "kfm": -sign * tau[:, model.coordinate_index(f"knee_angle_{s}")]}
-
-    moments.vs_moco = True
-    analysis.external_knee_moments_from_forces = moments
-
-
 def compare_one(name: str, scheme: str, workdir: Path, threads: int = 2, moco_hessian: str = "limited-memory",
                 moco_sparsity: str | None = None, compile_kernels: bool = False,
-                moco_mode: str = "explicit") -> dict:
+                moco_mode: str = "explicit", moco_limit_s: float | None = None) -> dict:
     """Solve one trial and scheme on both sides; one table row."""
     from collocate import analysis
     from collocate.problem_file import load_problem
     from collocate.solve import solve
     from collocate.transcription import GRAVITY
 
-    _allow_models_without_knee_adduction()
     model_path, prep = comparison_model(name, workdir)
     problem = load_problem(_problem_file(name, workdir), problem_overrides(name, scheme, model_path, affected_side(name)))
 
     # --- collocate: its own pipeline (Hermite–Simpson warm-started from trapezoidal, that time included) ---
     sol = solve(problem, verbose=False, parallel="thread", threads=threads, compile_kernels=compile_kernels)
     setup, tr, build_s = sol.setup, sol.transcription, sol.build_seconds
+    vm = None
+    if compile_kernels:  # the same solve on CasADi's SX virtual machine, for the ratio without a C compiler
+        vm = solve(problem, verbose=False, parallel="thread", threads=threads, compile_kernels=False)
     options = {**problem.solver}
     ocp, model = setup.ocp, setup.model
     n = model.n
@@ -199,7 +190,7 @@ def compare_one(name: str, scheme: str, workdir: Path, threads: int = 2, moco_he
            "guess": {"time": grid, "q": q_ref, "u": u_ref, "a": a_ref,
                      "e": np.clip(ocp.guess_excitation(grid), -1, 1)},
            "force_names": prep["force_names"]}
-    moco, log = _run_moco("solve", cfg, workdir, f"{name}.{scheme}")
+    moco, log = _run_moco("solve", cfg, workdir, f"{name}.{scheme}", moco_limit_s)
     moco_ipopt = _ipopt_seconds(log)
     moco_solve = moco_ipopt if moco_ipopt is not None else moco["solver_duration_s"]
     moco_build = moco["setup_s"] + moco["solve_wall_s"] - moco_solve
@@ -233,13 +224,17 @@ def compare_one(name: str, scheme: str, workdir: Path, threads: int = 2, moco_he
            "collocate": {"status": sol.status, "build_s": build_s, "compiled_kernels": compile_kernels, "solve_s": sol.solve_seconds,
                          "iterations": sol.iterations, "objective": sol.objective, "terms": sol.terms,
                          "profile": sol.profile},
-           "moco": {"status": moco["status"], "build_s": moco_build, "solve_s": moco_solve,
+           "moco": {"status": moco["status"], "success": moco["success"], "build_s": moco_build, "solve_s": moco_solve,
                     "iterations": moco["iterations"], "objective": moco["objective"], "terms": moco["terms"],
                     "solver_duration_s": moco["solver_duration_s"], "hessian": moco_hessian,
                     "sparsity_detection": moco_sparsity or "none", "dynamics_mode": moco_mode},
            "objective_diff_pct": 100 * (moco["objective"] - sol.objective) / sol.objective,
            "joint_angle_rms_deg": angle_rms, "vertical_grf_rms_pct_bw": grf_rms,
            "ratio": moco_solve / sol.solve_seconds,
+           "ratio_is_lower_bound": not moco["success"],  # Moco stopped at --moco-limit-s before converging
+           **({"collocate_vm": {"status": vm.status, "build_s": vm.build_seconds, "solve_s": vm.solve_seconds,
+                                "iterations": vm.iterations, "objective": vm.objective},
+               "ratio_vm": moco_solve / vm.solve_seconds} if vm is not None else {}),
            "cross_check": {
                "collocate_cost_of_moco_solution": tracking_m + effort_m,
                "collocate_terms_of_moco_solution": {"tracking": tracking_m, "effort": effort_m},
@@ -257,7 +252,10 @@ def _format(row: dict) -> str:
             f"build {c['build_s']:5.1f} / {m['build_s']:5.1f} s  solve {c['solve_s']:6.1f} / {m['solve_s']:6.1f} s  "
             f"it {c['iterations']:4d} / {m['iterations']:4d}  J {c['objective']:.5g} / {m['objective']:.5g} "
             f"({row['objective_diff_pct']:+.2f} %)  q {row['joint_angle_rms_deg']:.2f} deg  "
-            f"vGRF {row['vertical_grf_rms_pct_bw']:.2f} %BW  ratio {row['ratio']:.1f}")
+            f"vGRF {row['vertical_grf_rms_pct_bw']:.2f} %BW  ratio {'≥ ' if row['ratio_is_lower_bound'] else ''}"
+            f"{row['ratio']:.1f}"
+            + (f"  (SX VM: solve {row['collocate_vm']['solve_s']:.1f} s, ratio {row['ratio_vm']:.1f})"
+               if "ratio_vm" in row else ""))
 
 
 HEADER = ("trial                      scheme           build collocate / Moco, solve collocate / Moco, iterations, "
@@ -278,6 +276,9 @@ def main(argv=None):
     parser.add_argument("--moco-dynamics-mode", default="explicit", choices=["explicit", "implicit"],
                         help="Moco's multibody_dynamics_mode (default: Moco's default, explicit; both give the same "
                              "discretized optimum: q̈ = forward dynamics at every point)")
+    parser.add_argument("--moco-limit-s", type=float, default=None,
+                        help="ask Moco to stop after this many seconds (its stop file); the row then says it did "
+                             "not converge and its ratio is a lower bound")
     parser.add_argument("--compile-kernels", action="store_true",
                         help="collocate with compiled per-point kernels (cached; the first build per model takes minutes)")
     parser.add_argument("--json", action="store_true")
@@ -291,7 +292,8 @@ def main(argv=None):
         for name in args.trials.split(","):
             try:
                 row = compare_one(name, scheme, workdir, args.threads, args.moco_hessian,
-                                  args.moco_sparsity, args.compile_kernels, args.moco_dynamics_mode)
+                                  args.moco_sparsity, args.compile_kernels, args.moco_dynamics_mode,
+                                  args.moco_limit_s)
             except Exception as exc:  # one failed comparison does not hide the others
                 row = {"trial": name, "scheme": scheme, "error": f"{type(exc).__name__}: {str(exc)[-500:]}"}
             rows.append(row)
@@ -300,10 +302,15 @@ def main(argv=None):
                 print(_format(row), flush=True)
     ratios = {s: statistics.median([r["ratio"] for r in rows if r["scheme"] == s and "ratio" in r] or [float("nan")])
               for s in args.schemes}
+    ratios_vm = {s: statistics.median([r["ratio_vm"] for r in rows if r["scheme"] == s and "ratio_vm" in r])
+                 for s in args.schemes if any("ratio_vm" in r and r["scheme"] == s for r in rows)}
     if args.json:
-        print(json.dumps({"trials": rows, "median_ratio": ratios}, indent=2))
+        print(json.dumps({"trials": rows, "median_ratio": ratios,
+                          **({"median_ratio_vm": ratios_vm} if ratios_vm else {})}, indent=2))
     else:
         print("median ratio Moco/collocate: " + ", ".join(f"{s} {v:.1f}" for s, v in ratios.items()))
+        if ratios_vm:
+            print("  with collocate on the SX VM: " + ", ".join(f"{s} {v:.1f}" for s, v in ratios_vm.items()))
         print(f"(configs, logs and rows in {workdir})")
 
 

@@ -20,7 +20,7 @@ import numpy as np
 
 from . import __version__, analysis
 from .data import Table, grf_table, write_external_loads, write_storage
-from .solve import inverse_dynamics_of_trial
+from .solve import knee_moments_of_trial
 from .transcription import GRAVITY
 
 MESH_LABEL = "mesh"
@@ -110,9 +110,10 @@ class Solution:
 
     def _knee_moments(self) -> dict:
         side = self.setup.problem.affected_side
-        pre_tau = inverse_dynamics_of_trial(self.model, self.setup.trial, self.times, self.setup.problem)
-        pre = analysis.external_knee_moments_from_forces(self.model, pre_tau, side)
+        pre = knee_moments_of_trial(self.model, self.setup.trial, self.times, self.setup.problem)
         post = analysis.external_knee_moments_from_forces(self.model, self.generalized_forces(), side)
+        if f"knee_adduction_{analysis.SUFFIX[side]}" not in self.model.coordinate_names:  # as for the trial
+            post["kam"] = analysis.grf_knee_adduction_moment(self.model, self.motion(), side)
         return {"kam_pre": pre["kam"], "kam_post": post["kam"], "kfm_pre": pre["kfm"], "kfm_post": post["kfm"]}
 
     def peak_summary(self) -> dict:

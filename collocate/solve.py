@@ -93,6 +93,20 @@ def inverse_dynamics_of_trial(model: Model, trial, times, problem: Problem) -> n
     return model.inverse_dynamics(q, qd, qdd, measured_wrenches(trial, times))
 
 
+def knee_moments_of_trial(model: Model, trial, times, problem: Problem) -> dict:
+    """External KAM and KFM (N·m) of the affected leg from the trial's inverse dynamics at ``times``. Without a
+    ``knee_adduction`` coordinate (an .osim imported without --add-knee-dofs) the KAM is the ground reactions'
+    frontal moment about the knee centre (:func:`analysis.grf_knee_adduction_moment`), as the baseline reports."""
+    from . import analysis
+
+    side = problem.affected_side
+    moments = analysis.external_knee_moments_from_forces(
+        model, inverse_dynamics_of_trial(model, trial, times, problem), side)
+    if f"knee_adduction_{analysis.SUFFIX[side]}" not in model.coordinate_names:
+        moments["kam"] = analysis.grf_knee_adduction_moment(model, trial_motion(model, trial, times, problem), side)
+    return moments
+
+
 def _effort_weights(problem: Problem, model: Model, kfm_peak_nm: float) -> np.ndarray:
     weights = []
     for a in model.actuators:
@@ -149,8 +163,7 @@ def prepare(problem: Problem) -> Setup:
     intervals = max(1, int(round((end - start) / problem.mesh_interval_s)))
     reference = lambda times: trial_kinematics(trial, model, times, problem)  # noqa: E731
     grid = np.linspace(start, end, 10 * intervals + 1)
-    moments = analysis.external_knee_moments_from_forces(
-        model, inverse_dynamics_of_trial(model, trial, grid, problem), problem.affected_side)
+    moments = knee_moments_of_trial(model, trial, grid, problem)
     hs, to = _stance_in(trial.events(problem.affected_side, problem.event_threshold_n).stances(), start, end)
     kfm_peak = max(analysis.peaks(grid, moments["kfm"], hs, to))
     uses_rule = "kfm_rule" in problem.effort.factors.values()
@@ -257,8 +270,8 @@ DEFAULT_THREADS = max(1, min(4, os.cpu_count() or 1))
 
 def _trapezoidal_warm_start(setup: Setup, tr: Transcription, options: dict, parallel: str, threads: int,
                             compile_kernels: bool = False):
-    """Initial guess for Hermite–Simpson: the trapezoidal solution on the same mesh, midpoints by the scheme's
-    interpolants (cubic Hermite for q and q̇, linear for q̈ and e). Its solve time is added to the HS time."""
+    """Initial guess for Hermite–Simpson: the trapezoidal solution on the same mesh, midpoints cubic Hermite for q
+    (through q̇), linear for q̇, q̈ and e. Its solve time is added to the HS time."""
     from dataclasses import replace
 
     from .consistency import midpoint_states
@@ -271,7 +284,11 @@ def _trapezoidal_warm_start(setup: Setup, tr: Transcription, options: dict, para
     if not first.success:
         return tr.x0
     v = trap.unpack(first.x)
-    _, qm, um, am, em = midpoint_states(trap.times, v["q"], v["u"], v["a"], v["e"])
+    _, qm, _, am, em = midpoint_states(trap.times, v["q"], v["u"], v["a"], v["e"])
+    # q̇ at midpoints linearly, not by the Hermite interpolant through q̈: the trapezoidal rule leaves an
+    # odd–even zig-zag of q̈ free (only q̈_k + q̈_{k+1} enters its defects; OpenCap walking1: ±260 rad/s²), which
+    # the Hermite midpoint q̇ would amplify (Hermite–Simpson cost at the warm start 18.6 instead of 8.6)
+    um = 0.5 * (v["u"][:-1] + v["u"][1:])
     blocks = []
     for name, mid in (("q", qm), ("u", um), ("a", am), ("e", em)):
         full = np.empty((tr.times.size, v[name].shape[1]))

@@ -13,7 +13,8 @@ import pytest
 
 from collocate.data import read_storage
 from collocate.problem_file import load_problem
-from collocate.solve import solve
+from collocate import analysis
+from collocate.solve import prepare, solve
 
 from .conftest import ROOT
 from .opensim_oracle import requires_opensim, run_opensim
@@ -186,3 +187,21 @@ def test_failed_solve_writes_outputs_and_names_violated_constraints(tmp_path, sh
     assert not solution.success and summary["status"] != "success"
     assert summary["violated_constraints"] and "@" in summary["violated_constraints"][0]["constraint"]
     assert (out / "states.sto").is_file() and (out / "knee_moments.sto").is_file()
+
+
+def test_model_without_knee_adduction_reports_the_grf_kam(tmp_path, shared_data):
+    """An .osim imported without --add-knee-dofs (no knee_adduction coordinate): the solve still writes every
+    output, with the KAM as the ground reactions' moment about the knee. Its trial peaks agree with the
+    knee_adduction generalized force of the model that has the DOF (inverse dynamics, independent route) to
+    within the shank and foot inertia it neglects."""
+    out = tmp_path / "no_knee_dofs"
+    problem = load_problem(GUPTA, ["model.add_knee_dofs=false", "goals.effort.factors={}", "bounds={}",
+                                   "initial_guess.zero_excitations=[]", "solver.max_iterations=2"])
+    solve(problem, out, verbose=False)
+    moments = read_storage(out / "knee_moments.sto")
+    assert np.all(np.isfinite(moments.column("kam_pre"))) and np.all(np.isfinite(moments.column("kam_post")))
+    summary = json.loads((out / "summary.json").read_text())
+    pre = prepare(load_problem(GUPTA, [])).knee_moments_pre
+    id_peaks = analysis.peaks(pre["time"], pre["kam"], *pre["stance"])
+    for grf_peak, id_peak in zip(summary["kam_peaks_nm"]["pre"], id_peaks):
+        assert grf_peak == pytest.approx(id_peak, rel=0.08)
