@@ -270,8 +270,9 @@ DEFAULT_THREADS = max(1, min(4, os.cpu_count() or 1))
 
 def _trapezoidal_warm_start(setup: Setup, tr: Transcription, options: dict, parallel: str, threads: int,
                             compile_kernels: bool = False):
-    """Initial guess for Hermite–Simpson: the trapezoidal solution on the same mesh, midpoints cubic Hermite for q
-    (through q̇), linear for q̇, q̈ and e. Its solve time is added to the HS time."""
+    """Initial guess for Hermite–Simpson: the trapezoidal solution on the same mesh with q̈ re-derived from q̇,
+    midpoints by the scheme's interpolants (cubic Hermite for q and q̇, linear for q̈ and e). Its solve time is
+    added to the HS time."""
     from dataclasses import replace
 
     from .consistency import midpoint_states
@@ -284,11 +285,12 @@ def _trapezoidal_warm_start(setup: Setup, tr: Transcription, options: dict, para
     if not first.success:
         return tr.x0
     v = trap.unpack(first.x)
-    _, qm, _, am, em = midpoint_states(trap.times, v["q"], v["u"], v["a"], v["e"])
-    # q̇ at midpoints linearly, not by the Hermite interpolant through q̈: the trapezoidal rule leaves an
-    # odd–even zig-zag of q̈ free (only q̈_k + q̈_{k+1} enters its defects; OpenCap walking1: ±260 rad/s²), which
-    # the Hermite midpoint q̇ would amplify (Hermite–Simpson cost at the warm start 18.6 instead of 8.6)
-    um = 0.5 * (v["u"][:-1] + v["u"][1:])
+    # the trapezoidal rule constrains only q̈_k + q̈_{k+1}, so its q̈ can carry a free odd–even zig-zag (OpenCap
+    # walking1: ±260 rad/s²) that the Hermite midpoint q̇ would amplify (HS cost 18.6 at the start instead of
+    # 8.6, then 470+ cycling iterations), while linear midpoint q̇ break the midpoint defects (diverged). So
+    # q̈ is re-derived from q̇ (central differences) at mesh points and midpoints follow the scheme from it.
+    v["a"] = np.gradient(v["u"], trap.times, axis=0)
+    _, qm, um, am, em = midpoint_states(trap.times, v["q"], v["u"], v["a"], v["e"])
     blocks = []
     for name, mid in (("q", qm), ("u", um), ("a", am), ("e", em)):
         full = np.empty((tr.times.size, v[name].shape[1]))
