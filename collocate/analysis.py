@@ -275,13 +275,17 @@ def external_knee_moments(model: Model, motion: Motion, side: str) -> dict:
     ground reactions' moment about the knee centre (:func:`grf_knee_adduction_moment`) instead.
     """
     q, qd, qdd = motion.model_states(model)
-    tau = model.inverse_dynamics(q, qd, qdd, foot_wrenches(motion))
-    s = SUFFIX[side]
-    if f"knee_adduction_{s}" in model.coordinate_names:
-        return external_knee_moments_from_forces(model, tau, side)
-    flexion = coordinate_sign(model, f"knee_angle_{s}", side, "flexion")
-    kfm = -flexion * tau[:, model.coordinate_index(f"knee_angle_{s}")]
-    return {"kam": grf_knee_adduction_moment(model, motion, side), "kfm": kfm}
+    return knee_moments_of(model, model.inverse_dynamics(q, qd, qdd, foot_wrenches(motion)), motion, side)
+
+
+def knee_moments_of(model: Model, tau, motion: Motion, side: str) -> dict:
+    """External KAM and KFM (N·m) of ``side`` from generalized forces ``tau`` (N, n) and the ``motion`` they
+    belong to: :func:`external_knee_moments_from_forces`, except that a model without ``knee_adduction_<s>`` gets
+    the KAM as the ground reactions' moment about the knee centre (:func:`grf_knee_adduction_moment`)."""
+    moments = external_knee_moments_from_forces(model, tau, side)
+    if f"knee_adduction_{SUFFIX[side]}" not in model.coordinate_names:
+        moments["kam"] = grf_knee_adduction_moment(model, motion, side)
+    return moments
 
 
 def grf_knee_adduction_moment(model: Model, motion: Motion, side: str) -> np.ndarray:

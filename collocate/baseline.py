@@ -138,12 +138,7 @@ def knee_moments(model: Model, motion: analysis.Motion, tau) -> dict:
         s = SUFFIX[side]
         if f"knee_angle_{s}" not in model.coordinate_names:
             continue
-        if f"knee_adduction_{s}" in model.coordinate_names:
-            moments = analysis.external_knee_moments_from_forces(model, tau, side)
-        else:
-            flexion = analysis.coordinate_sign(model, f"knee_angle_{s}", side, "flexion")
-            moments = {"kam": analysis.grf_knee_adduction_moment(model, motion, side),
-                       "kfm": -flexion * tau[:, model.coordinate_index(f"knee_angle_{s}")]}
+        moments = analysis.knee_moments_of(model, tau, motion, side)
         out[f"kam_{s}"], out[f"kfm_{s}"] = moments["kam"], moments["kfm"]
     return {key: out[key] for key in sorted(out, key=lambda k: (k[:3], k[-1] == "l"))}
 

@@ -111,9 +111,7 @@ class Solution:
     def _knee_moments(self) -> dict:
         side = self.setup.problem.affected_side
         pre = knee_moments_of_trial(self.model, self.setup.trial, self.times, self.setup.problem)
-        post = analysis.external_knee_moments_from_forces(self.model, self.generalized_forces(), side)
-        if f"knee_adduction_{analysis.SUFFIX[side]}" not in self.model.coordinate_names:  # as for the trial
-            post["kam"] = analysis.grf_knee_adduction_moment(self.model, self.motion(), side)
+        post = analysis.knee_moments_of(self.model, self.generalized_forces(), self.motion(), side)
         return {"kam_pre": pre["kam"], "kam_post": post["kam"], "kfm_pre": pre["kfm"], "kfm_post": post["kfm"]}
 
     def peak_summary(self) -> dict:

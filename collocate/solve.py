@@ -99,12 +99,8 @@ def knee_moments_of_trial(model: Model, trial, times, problem: Problem) -> dict:
     frontal moment about the knee centre (:func:`analysis.grf_knee_adduction_moment`), as the baseline reports."""
     from . import analysis
 
-    side = problem.affected_side
-    moments = analysis.external_knee_moments_from_forces(
-        model, inverse_dynamics_of_trial(model, trial, times, problem), side)
-    if f"knee_adduction_{analysis.SUFFIX[side]}" not in model.coordinate_names:
-        moments["kam"] = analysis.grf_knee_adduction_moment(model, trial_motion(model, trial, times, problem), side)
-    return moments
+    return analysis.knee_moments_of(model, inverse_dynamics_of_trial(model, trial, times, problem),
+                                    trial_motion(model, trial, times, problem), problem.affected_side)
 
 
 def _effort_weights(problem: Problem, model: Model, kfm_peak_nm: float) -> np.ndarray:
