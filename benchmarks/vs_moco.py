@@ -116,7 +116,8 @@ def problem_overrides(name: str, scheme: str, model_path: Path, side: str) -> li
             f"trial.ik={DATA / ik}", f"trial.grf={DATA / grf}", *([f"trial.mapping={mapping}"] if mapping else []),
             "trial.belt_velocity_m_s=null", f"participant.mass_kg={mass}", f"participant.height_m={height}",
             f"participant.affected_side={side}", f"transcription={scheme}", "goals.effort.factors={}",
-            "bounds={}", "initial_guess.zero_excitations=[]"]
+            "bounds={}", "initial_guess.zero_excitations=[]",
+            "contact_calibration.enabled=false"]  # Moco gets the model's own spheres
 
 
 def _problem_file(name: str, workdir: Path) -> Path:

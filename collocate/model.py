@@ -173,17 +173,18 @@ class Model:
         qpos, qvel, qacc = self.expand(q, qd, qdd)
         return dynamics.forward_pass(self._mj, qpos, qvel, qacc)
 
-    def contact_loads(self, tp: dynamics.TreePass, floor_velocity=None):
+    def contact_loads(self, tp: dynamics.TreePass, floor_velocity=None, positions=None):
         """Per sphere: force on the foot (N) and point of application (m), world frame; from a velocity pass.
 
         ``floor_velocity``: velocity of the floor surface (m/s, ground frame), e.g. a treadmill belt; None = at rest.
+        ``positions``: sphere centres in their body frames (3 x nsphere, m; may be symbolic) instead of the model's.
         """
         plane_point, plane_normal = ca.DM(self.floor_point), ca.DM(self.floor_normal)
         belt = None if floor_velocity is None else self.rotate_to_world(floor_velocity)
         loads = []
-        for s in self.contact_spheres:
+        for k, s in enumerate(self.contact_spheres):
             b = self.body_id(s.body)
-            centre = dynamics.point_position(tp, b, np.asarray(s.position))
+            centre = dynamics.point_position(tp, b, np.asarray(s.position) if positions is None else positions[:, k])
             loads.append(sphere_contact(s, centre, lambda x, b=b: dynamics.point_velocity(tp, b, x),
                                         plane_point, plane_normal, belt))
         return loads
@@ -244,8 +245,13 @@ class Model:
     @property
     def feet(self) -> tuple[str, ...]:
         """The feet with contact spheres, 'right' then 'left'."""
-        return tuple(side for side, s in (("right", "_r"), ("left", "_l"))
-                     if any(c.body.endswith(s) for c in self.contact_spheres))
+        return tuple(side for side in ("right", "left") if side in self.sphere_feet)
+
+    @property
+    def sphere_feet(self) -> tuple[str | None, ...]:
+        """The foot ('right' | 'left', by the body name's _r/_l suffix; else None) of each contact sphere."""
+        return tuple("right" if s.body.endswith("_r") else "left" if s.body.endswith("_l") else None
+                     for s in self.contact_spheres)
 
     def _residual_and_foot_forces(self, q, qd, qdd, v_floor):
         qpos, qvel, qacc = self.expand(q, qd, qdd)
@@ -259,9 +265,7 @@ class Model:
         tau = self.project(q, dynamics.inverse_dynamics(self._mj, qpos, qvel, qacc, external))
         feet = []
         for side in self.feet:
-            suffix = "_r" if side == "right" else "_l"
-            total = sum((f for s, (f, _) in zip(self.contact_spheres, loads) if s.body.endswith(suffix)),
-                        ca.SX.zeros(3))
+            total = sum((f for foot, (f, _) in zip(self.sphere_feet, loads) if foot == side), ca.SX.zeros(3))
             feet.append(self.rotate_to_ground(total))
         return tau, ca.horzcat(*feet) if feet else ca.SX(3, 0)
 

@@ -82,6 +82,10 @@ class Problem:
     tracking: tuple[TrackingGroup, ...] = ()
     effort: EffortGoal = EffortGoal()
     grf_tracking_weight: float = 0.0  # weight of Σ_feet |F_sim − F_meas|² / BW² (not in paper 004; 0 = off)
+    # contact_calibration: fit the spheres' body-frame positions to the trial (not in paper 004; see
+    # collocate.contact_calibration); largest moves (m) along/across the foot and normal to the sole
+    calibrate_contact: bool = False
+    calibration_max_offset_m: tuple[float, float] = (0.03, 0.04)  # (horizontal, vertical)
     bounds: tuple[Bound, ...] = ()
     default_bound_around_data: float | None = None  # ± (rad / m) around the data for unbounded coordinates
     zero_initial_excitations: tuple[str, ...] = ()  # actuators whose initial-guess excitation is 0

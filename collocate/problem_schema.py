@@ -140,6 +140,16 @@ SCHEMA: dict = {
                 "weight": _num("GRF-tracking weight (0 = off)", minimum=0, default=0.0),
             }, default={}),
         }, default={}),
+        "contact_calibration": _obj("participant-specific contact: before the solve, move each contact sphere "
+                                    "(body frame) so that the contact model's vertical force under the trial's IK "
+                                    "matches the measured one over the window (not part of paper 004, which names "
+                                    "the unpersonalised contact model as a limitation; default off)", {
+            "enabled": {"type": "boolean", "default": False, "description": "fit the sphere positions"},
+            "max_horizontal_offset_m": _num("largest move along and across the foot (body x, z), in m",
+                                            exclusiveMinimum=0, default=0.03),
+            "max_vertical_offset_m": _num("largest move normal to the sole (body y), in m", exclusiveMinimum=0,
+                                          default=0.04),
+        }, default={}),
         "bounds": _obj("coordinate bounds, in addition to the model's ranges", {
             "absolute": {"type": "object", "default": {}, "additionalProperties": _BOUND,
                          "description": "coordinate pattern → lower ≤ q ≤ upper (inside the coordinate's range)"},

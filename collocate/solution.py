@@ -249,6 +249,8 @@ def summary_dict(solution: Solution, log: Path | None = None) -> dict:
         "tracking_quality": solution.tracking_quality(),
         "floor_velocity_m_s": [float(v) for v in solution.floor_velocity],
         "window_s": [solution.setup.start, solution.setup.end],
+        "contact_calibration": (None if solution.setup.contact_calibration is None
+                                else solution.setup.contact_calibration.summary()),
         "transcription": sizes,
         "build_seconds": solution.build_seconds,
         "solve_seconds": solution.solve_seconds,

@@ -18,7 +18,7 @@ import numpy as np
 
 from .model import Model, load_model
 from .problem import Problem
-from .transcription import Transcription, TrackingOCP, transcribe
+from .transcription import GRAVITY, Transcription, TrackingOCP, transcribe
 
 #: Ipopt defaults (Moco's: convergence and constraint tolerance 1e-4); MUMPS without its own scaling/permuting
 #: halved linear-solver time in the feasibility prototype (performance-notes.md).
@@ -44,6 +44,7 @@ class Setup:
     kfm_peak_nm: float
     ocp: TrackingOCP
     notes: list = field(default_factory=list)
+    contact_calibration: object = None  # a ContactCalibration when the problem asks for one
 
 
 def load_problem_model(problem: Problem) -> Model:
@@ -157,6 +158,9 @@ def prepare(problem: Problem) -> Setup:
     trial = load_problem_trial(problem)
     start, end = check_against_trial(problem, trial)
     intervals = max(1, int(round((end - start) / problem.mesh_interval_s)))
+    calibration = None
+    if problem.calibrate_contact:
+        model, calibration = calibrate_contact(problem, model, trial, start, end)
     reference = lambda times: trial_kinematics(trial, model, times, problem)  # noqa: E731
     grid = np.linspace(start, end, 10 * intervals + 1)
     moments = knee_moments_of_trial(model, trial, grid, problem)
@@ -176,7 +180,21 @@ def prepare(problem: Problem) -> Setup:
                       grf_weight=problem.grf_tracking_weight, measured_grf=_measured_grf(trial, model),
                       floor_velocity=floor_velocity)
     pre = {"time": grid, "kam": moments["kam"], "kfm": moments["kfm"], "stance": (hs, to)}
-    return Setup(problem, model, trial, start, end, intervals, pre, kfm_peak, ocp)
+    return Setup(problem, model, trial, start, end, intervals, pre, kfm_peak, ocp, contact_calibration=calibration)
+
+
+def calibrate_contact(problem: Problem, model: Model, trial, start: float, end: float):
+    """(calibrated model, ContactCalibration): the spheres fitted to the trial's IK and vertical GRF over the
+    window, sampled at half the mesh interval (:mod:`collocate.contact_calibration`)."""
+    from .contact_calibration import fit_sphere_offsets, with_sphere_offsets
+
+    times = np.linspace(start, end, 2 * max(1, int(round((end - start) / problem.mesh_interval_s))) + 1)
+    q, qd, _ = trial_kinematics(trial, model, times, problem)
+    horizontal, vertical = problem.calibration_max_offset_m
+    calibration = fit_sphere_offsets(model, q, qd, _measured_grf(trial, model)(times), problem.mass_kg * GRAVITY,
+                                     _floor_velocity(problem, model, trial, times), max_horizontal_m=horizontal,
+                                     max_vertical_m=vertical)
+    return with_sphere_offsets(model, calibration.offsets), calibration
 
 
 def _floor_velocity(problem: Problem, model: Model, trial, times) -> np.ndarray:

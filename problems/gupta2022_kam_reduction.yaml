@@ -30,6 +30,14 @@ trial:
   event_threshold_n: 20      # method.md §1 (choice): heel strike / toe-off at 20 N vertical GRF
   belt_velocity_m_s: auto    # RCNL walked on a treadmill (belts tied, 1.2 m/s): the floor under the feet moves
 
+# Not in paper 004 (choice): its §4 names "the same foot contact model, scaled to each participant, rather than
+# optimizing the parameters of the foot contact model to each participant" as a limitation. Before the solve,
+# each sphere is moved (body frame, at most 3 cm along/across the foot and 4 cm normal to the sole) so that the
+# contact force under this trial's IK matches the force plates (docs/contact-calibration.md). On RCNL it halves
+# the tracking cost; `--set contact_calibration.enabled=false` gives paper 004's scaled spheres.
+contact_calibration:
+  enabled: true
+
 # Paper 004 §2.1/§2.3: t_i = 50 ms before heel strike, t_f = 40 ms after toe-off of the affected leg.
 window:
   stance: 0

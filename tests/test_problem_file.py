@@ -188,7 +188,8 @@ def test_schema_defaults_agree_with_the_dataclasses(tmp_path):
     p = load_problem(write_problem(tmp_path, text))
     plain = Problem(model="m", mass_kg=1, height_m=1, affected_side="right", ik="i", grf="g", mapping={})
     for name in ("mesh_interval_s", "transcription", "filter_cutoff_hz", "filter_order", "event_threshold_n",
-                 "window", "initial_states", "initial_excitations"):
+                 "window", "initial_states", "initial_excitations", "calibrate_contact",
+                 "calibration_max_offset_m"):
         assert getattr(p, name) == getattr(plain, name), name
     assert p.tracking[0].velocity_factor == TrackingGroup("g", (), 1.0).velocity_factor
     assert p.effort.weight == EffortGoal().weight
@@ -232,6 +233,9 @@ MISTAKES = {  # kind: (old, new, stage, field, line marker, words the message mu
                             "lower_deg", ["outside its range", "knee_adduction_r", "(-30.0°)", "(-20.0°)"]),
     "degrees on a slide": ("relative_to_data:", "absolute:\n    pelvis_ty: {lower_deg: 1, upper_deg: 2}\n  relative_to_data:",
                            "resolve", "bounds.absolute.pelvis_ty", "pelvis_ty", ["pelvis_ty is a slide"]),
+    "bad calibration limit": ("mesh:", "contact_calibration: {enabled: true,\n  max_vertical_offset_m: 0}\nmesh:", "load",
+                              "contact_calibration.max_vertical_offset_m", "max_vertical_offset_m",
+                              ["expected a number > 0", "got 0"]),
     "mesh finer than data": ("interval_s: 0.01", "interval_s: 0.005", "trial", "mesh.interval_s", "interval_s",
                              ["0.005 s is finer than the IK sampling interval 0.01 s", "≥ 0.01 s"]),
     "window outside data": ("mesh:", "window: {start_s: 1.5,\n  end_s: 2.5}\nmesh:", "trial", "window.end_s", "end_s",

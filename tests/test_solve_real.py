@@ -52,6 +52,12 @@ def rcnl_tracking(tmp_path_factory, shared_data):
 
 
 @pytest.fixture(scope="session")
+def rcnl_tracking_generic_contact(tmp_path_factory, shared_data):
+    """Paper 004's own contact model: Falisse 2019 spheres scaled to the foot, not fitted to the participant."""
+    return _solve(tmp_path_factory, "rcnl_tracking_generic", NO_KNEE_PENALTIES + ["contact_calibration.enabled=false"])
+
+
+@pytest.fixture(scope="session")
 def opencap_kam(tmp_path_factory, shared_data):
     return _solve(tmp_path_factory, "opencap_kam", OPENCAP)
 
@@ -81,10 +87,10 @@ def test_kam_problem_lowers_both_kam_peaks_and_the_first_kfm_peak(rcnl_kam):
     assert kfm["post"][0] <= 1.05 * kfm["pre"][0]
 
 
-@pytest.mark.xfail(reason="open: the second (late-stance) KFM peak of the simulation is ~21 N·m against 9.6 N·m "
-                          "from the trial's inverse dynamics — already so without the knee penalties (tracking "
-                          "alone gives ~24 N·m), so it comes from the contact model's late-stance GRF/CoP, not "
-                          "from the KAM penalty; see the issue note", strict=False)
+@pytest.mark.xfail(reason="open (issue 5): the second (late-stance) KFM peak of the simulation is ~13 N·m against "
+                          "9.6 N·m from the trial's inverse dynamics (~18 N·m with tracking alone, ~24 N·m with the "
+                          "unfitted spheres): the rigid-toed soft-sphere foot unloads differently in pre-swing, and "
+                          "the effort term moves the CoP toward the ankle; see the issue note", strict=False)
 def test_kam_problem_does_not_raise_the_second_kfm_peak(rcnl_kam):
     kfm = rcnl_kam[1]["kfm_peaks_nm"]
     assert kfm["post"][1] <= 1.05 * kfm["pre"][1]
@@ -97,14 +103,51 @@ def test_opencap_kam_problem_lowers_both_kam_peaks(opencap_kam):
     assert all(post < pre for pre, post in zip(kam["pre"], kam["post"]))
 
 
-def test_tracking_without_knee_penalties_follows_the_data(rcnl_tracking):
+def test_tracking_without_knee_penalties_follows_the_data(rcnl_tracking, rcnl_tracking_generic_contact):
+    """Paper 004's formulation (no GRF term) with the participant-fitted spheres: joint angles within 2° RMS of IK,
+    the stance foot's vertical GRF within 11 % BW RMS over the window, and both feet at least 3 % BW closer to
+    the force plates than with the generic scaled spheres (measured: 10.3 / 18.6 against 14.7 / 29.7 % BW)."""
     solution, summary, out = rcnl_tracking
     assert summary["status"] == "success"
     assert _rms_deg(solution) < 2.0
-    # paper 004's formulation has no GRF term: the contact model reproduces the stance foot's vertical GRF
-    # to within ~15 % BW RMS here (see the issue note); the swing/double-support foot is worse
     rms = _vertical_grf_rms_pct_bw(solution, out)
-    assert rms[solution.setup.problem.affected_side] < 16.0
+    assert rms[solution.setup.problem.affected_side] < 11.0
+    generic_solution, generic_summary, generic_out = rcnl_tracking_generic_contact
+    assert generic_summary["status"] == "success" and generic_summary["contact_calibration"] is None
+    generic = _vertical_grf_rms_pct_bw(generic_solution, generic_out)
+    assert all(rms[foot] < generic[foot] - 3.0 for foot in rms)
+
+
+@pytest.mark.xfail(reason="open (issue 5): 10.3 % BW RMS on RCNL's stance foot with the fitted spheres (14.7 with "
+                          "the generic ones); the largest errors are the trailing foot's push-off in the first "
+                          "50 ms (free initial state) and the loading peak", strict=False)
+def test_tracking_stance_foot_vertical_grf_within_ten_percent_bw(rcnl_tracking):
+    solution, _, out = rcnl_tracking
+    assert _vertical_grf_rms_pct_bw(solution, out)[solution.setup.problem.affected_side] < 10.0
+
+
+def test_contact_calibration_is_reported_and_fits_the_trial(rcnl_tracking):
+    """summary.json["contact_calibration"]: the fit under the trial's IK improves the vertical GRF by an order of
+    magnitude (the scaled spheres sit 2–3 cm inside the floor in mid-stance), and model.xml carries the moved
+    spheres: its contact forces under IK reproduce the reported fit."""
+    solution, summary, out = rcnl_tracking
+    calibration = summary["contact_calibration"]
+    before, after = calibration["vertical_grf_rms_pct_bw"]["before"], calibration["vertical_grf_rms_pct_bw"]["after"]
+    assert all(after[foot] < 20.0 and after[foot] < before[foot] / 5 for foot in before)
+    assert max(abs(v) for d in calibration["offsets_mm"].values() for v in d) <= 40.0 + 1e-6
+    from collocate.model import load_model
+    from collocate.solve import trial_kinematics
+    written = load_model(out / "model.xml")
+    setup = solution.setup
+    times = np.linspace(setup.start, setup.end, calibration["frames"])
+    q, qd, _ = trial_kinematics(setup.trial, written, times, setup.problem)
+    forces, _ = written.sphere_loads(q, qd, setup.ocp.floor_velocity)
+    feet = np.array(written.sphere_feet)
+    bw = setup.problem.mass_kg * 9.80665
+    for foot in written.feet:
+        measured = setup.trial.ground_reaction(foot, times).force[:, 1]
+        rms = 100 * np.sqrt(np.mean((forces[:, feet == foot, 1].sum(axis=1) - measured) ** 2)) / bw
+        assert rms == pytest.approx(after[foot], rel=1e-6)
 
 
 def test_grf_tracking_brings_vertical_grf_within_ten_percent_bw(tmp_path_factory, shared_data):
@@ -112,7 +155,7 @@ def test_grf_tracking_brings_vertical_grf_within_ten_percent_bw(tmp_path_factory
     assert summary["status"] == "success"
     assert _rms_deg(solution) < 2.0
     rms = _vertical_grf_rms_pct_bw(solution, out)
-    assert np.mean(list(rms.values())) < 10.0
+    assert max(rms.values()) < 10.0  # each foot (measured 6.8 / 7.9 % BW)
 
 
 @pytest.mark.parametrize("fixture", ["rcnl_kam", "opencap_kam"])

@@ -1,0 +1,124 @@
+"""Participant-specific foot contact: fit the contact spheres' positions on the feet to a trial.
+
+Paper 004 (§4) names its limitation: the same Falisse 2019 spheres, scaled to each participant, "rather than
+optimizing the parameters of the foot contact model to each participant". Scaled spheres sit where a generic foot
+would put them, not where this participant's markers put the foot: under the trial's own inverse kinematics the
+RCNL participant's spheres are 2–3 cm inside the floor in mid-stance and the heel touches 50 ms before heel strike,
+so the tracking solve has to bend the data to make the contact forces add up.
+
+The fit moves every sphere by an offset in its body frame (m; x along the foot, y normal to the sole, z across it
+for OpenSim feet), bounded and regularised toward the generic positions, so that under the trial's kinematics
+(q, q̇ fixed, from IK) the contact model's vertical force on each foot matches the force plates':
+
+    minimise   mean over frames and feet of ((F_y,model − F_y,measured) / BW)²  +  λ · Σ |offset / 1 cm|²
+
+a small NLP (3 variables per sphere) solved by Ipopt in well under a second. :func:`with_sphere_offsets` writes
+the result back into the MJCF text, so the calibrated model is an ordinary model file.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from pathlib import Path
+from xml.etree import ElementTree
+
+import casadi as ca
+import numpy as np
+
+from . import dynamics
+from .contact import sphere_contact
+from .errors import ModelError
+from .model import Model, load_model
+
+#: defaults of the problem file's ``contact_calibration`` section
+MAX_HORIZONTAL_OFFSET_M = 0.03
+MAX_VERTICAL_OFFSET_M = 0.04
+REGULARIZATION = 1e-3  # λ, per (offset / 1 cm)²
+VERTICAL = 1  # ground-frame axis of the vertical force (OpenSim: y up)
+
+
+@dataclass(frozen=True)
+class ContactCalibration:
+    """Fitted sphere offsets (m, body frame) and the vertical-GRF fit (% body weight RMS per foot, under the trial's
+    kinematics) before and after."""
+
+    offsets: dict  # sphere name -> (dx, dy, dz) m, body frame
+    rms_before_pct_bw: dict  # foot -> % BW
+    rms_after_pct_bw: dict  # foot -> % BW
+    frames: int
+    status: str  # Ipopt's return status
+
+    def summary(self) -> dict:
+        """JSON-ready: offsets in mm, RMS values in % BW."""
+        return {"status": self.status, "frames": self.frames,
+                "offsets_mm": {k: [round(1000 * v, 2) for v in d] for k, d in self.offsets.items()},
+                "vertical_grf_rms_pct_bw": {"before": self.rms_before_pct_bw, "after": self.rms_after_pct_bw}}
+
+
+def sphere_forces_function(model: Model) -> ca.Function:
+    """(q, q̇, v_floor, P) -> per-sphere contact force on the foot (3 x nsphere, N, ground frame), with the sphere
+    centres P (3 x nsphere, m) in their body frames as an input."""
+    q, qd = ca.SX.sym("q", model.n), ca.SX.sym("qd", model.n)
+    v_floor, positions = ca.SX.sym("v_floor", 3), ca.SX.sym("P", 3, len(model.contact_spheres))
+    loads = model.contact_loads(model.tree(q, qd), v_floor, positions)
+    forces = ca.horzcat(*[model.rotate_to_ground(f) for f, _ in loads])
+    return ca.Function("sphere_forces", [q, qd, v_floor, positions], [forces], ["q", "qd", "v_floor", "P"], ["force"])
+
+
+def fit_sphere_offsets(model: Model, q, qd, measured_force, body_weight_n: float, floor_velocity=None,
+                       max_horizontal_m: float = MAX_HORIZONTAL_OFFSET_M,
+                       max_vertical_m: float = MAX_VERTICAL_OFFSET_M,
+                       regularization: float = REGULARIZATION) -> ContactCalibration:
+    """Fit every sphere's body-frame offset to the measured vertical GRF under fixed kinematics (see the module).
+
+    ``q``, ``qd``: (N, n) rad/m and rad/s, m/s; ``measured_force``: (N, 3, nfeet) N, ground frame, feet as
+    :attr:`Model.feet`; ``floor_velocity``: (3,) m/s, ground frame (a treadmill belt) or None."""
+    spheres = model.contact_spheres
+    if not spheres:
+        raise ModelError("contact calibration needs contact spheres; the model has none", model.source)
+    q, qd = np.atleast_2d(np.asarray(q, float)), np.atleast_2d(np.asarray(qd, float))
+    measured = np.asarray(measured_force, float)
+    frames, ns = q.shape[0], len(spheres)
+    v_floor = np.zeros(3) if floor_velocity is None else np.asarray(floor_velocity, float)
+    generic = ca.DM(np.array([s.position for s in spheres]).T)
+    offset_cm = ca.SX.sym("offset_cm", 3, ns)
+    forces = sphere_forces_function(model).map(frames)(q.T, qd.T, np.tile(v_floor[:, None], frames),
+                                                        ca.repmat(generic + offset_cm / 100, 1, frames))
+    vertical = ca.reshape(forces[VERTICAL, :], ns, frames)  # column = frame
+    feet = np.array(model.sphere_feet)
+    per_foot = ca.mtimes(ca.DM(np.array([feet == f for f in model.feet], float)), vertical)  # nfeet x frames
+    error = (per_foot - ca.DM(measured[:, VERTICAL, :].T)) / body_weight_n
+    objective = ca.sumsqr(error) / error.numel() + regularization * ca.sumsqr(offset_cm)
+    limit = 100 * np.array([max_horizontal_m, max_vertical_m, max_horizontal_m])
+    solver = ca.nlpsol("contact_calibration", "ipopt", {"x": ca.vec(offset_cm), "f": objective},
+                       {"ipopt.print_level": 0, "print_time": False, "ipopt.sb": "yes",
+                        "ipopt.hessian_approximation": "limited-memory"})
+    result = solver(x0=0, lbx=np.tile(-limit, ns), ubx=np.tile(limit, ns))
+    rms = ca.Function("rms", [offset_cm], [100 * ca.sqrt(ca.sum2(error**2) / frames)])
+    offsets = np.array(result["x"]).reshape(ns, 3) / 100
+    return ContactCalibration(
+        offsets={s.name: tuple(float(v) for v in d) for s, d in zip(spheres, offsets)},
+        rms_before_pct_bw=dict(zip(model.feet, np.array(rms(0)).ravel().tolist())),
+        rms_after_pct_bw=dict(zip(model.feet, np.array(rms(100 * offsets.T)).ravel().tolist())),
+        frames=frames, status=solver.stats()["return_status"])
+
+
+def with_sphere_offsets(model: Model, offsets: dict) -> Model:
+    """A new :class:`Model` whose contact spheres are moved by ``offsets`` (sphere name -> (3,) m, body frame):
+    the MJCF text with those geoms' ``pos`` rewritten, every other number left as written."""
+    text = model.xml if model.xml is not None else Path(model.source).read_text()
+    root = ElementTree.fromstring(text, ElementTree.XMLParser(target=ElementTree.TreeBuilder(insert_comments=True)))
+    geoms = {g.get("name"): g for g in root.iter("geom")}
+    for name, offset in offsets.items():
+        if name not in geoms:
+            raise ModelError(f"contact calibration: no geom named '{name}'", model.source)
+        pos = np.array([float(v) for v in geoms[name].get("pos", "0 0 0").split()]) + np.asarray(offset, float)
+        geoms[name].set("pos", " ".join(repr(float(v)) for v in pos))
+    moved = load_model(ElementTree.tostring(root, encoding="unicode"))
+    expected = {s.name: np.asarray(s.position) + np.asarray(offsets.get(s.name, 0.0)) for s in model.contact_spheres}
+    for s in moved.contact_spheres:  # geom positions must be body-frame positions (no <frame> in between)
+        if not np.allclose(s.position, expected[s.name], atol=1e-9):
+            raise ModelError(f"contact calibration: sphere '{s.name}' did not move as asked (is it inside a "
+                             "<frame>?)", model.source)
+    return moved

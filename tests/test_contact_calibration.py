@@ -1,0 +1,105 @@
+"""Contact calibration (collocate.contact_calibration): sphere offsets fitted to vertical GRF under fixed kinematics.
+
+References: forces "measured" on a model whose spheres were moved by known offsets (computed by the model's own
+contact function, not by the fitting code), MuJoCo's mj_kinematics for the moved geoms, and the real RCNL trial.
+"""
+
+from __future__ import annotations
+
+import mujoco
+import numpy as np
+import pytest
+
+from collocate.contact_calibration import fit_sphere_offsets, with_sphere_offsets
+from collocate.errors import ModelError
+from collocate.model import load_model
+
+from .conftest import ROOT
+
+GAIT3D = ROOT / "models" / "gait3d.xml"
+BODY_WEIGHT = 75.16 * 9.80665
+
+
+@pytest.fixture(scope="module")
+def gait3d():
+    return load_model(GAIT3D)
+
+
+def _rocking_motion(model, frames=90):
+    """Both feet pressed 5–25 mm into the floor while the ankles and subtalar joints rock (rad, m; rad/s, m/s),
+    so that every sphere's offset changes the vertical force differently."""
+    t = np.linspace(0.0, 1.0, frames)
+    q = np.zeros((frames, model.n))
+    lowest = min(model.point_function(s.body, s.position)(q[0], q[0])[0][1] - s.radius
+                 for s in model.contact_spheres)
+    q[:, model.coordinate_index("pelvis_ty")] = -float(lowest) - 0.015 - 0.010 * np.sin(2 * np.pi * 2 * t)
+    for side, phase in (("r", 0.0), ("l", 1.3)):
+        q[:, model.coordinate_index(f"ankle_angle_{side}")] = 0.12 * np.sin(2 * np.pi * 3 * t + phase)
+        q[:, model.coordinate_index(f"subtalar_angle_{side}")] = 0.10 * np.sin(2 * np.pi * 5 * t + phase)
+    q[:, model.coordinate_index("pelvis_tilt")] = 0.03 * np.sin(2 * np.pi * 1.5 * t)
+    qd = np.gradient(q, t, axis=0)
+    return q, qd
+
+
+def _foot_vertical_forces(model, q, qd):
+    forces, _ = model.sphere_loads(q, qd)
+    feet = np.array(model.sphere_feet)
+    measured = np.zeros((q.shape[0], 3, len(model.feet)))
+    for j, foot in enumerate(model.feet):
+        measured[:, :, j] = forces[:, feet == foot, :].sum(axis=1)
+    return measured
+
+
+def test_fit_recovers_known_sphere_offsets(gait3d):
+    rng = np.random.default_rng(7)
+    truth = {s.name: rng.uniform([-0.01, -0.012, -0.006], [0.01, 0.012, 0.006]) for s in gait3d.contact_spheres}
+    q, qd = _rocking_motion(gait3d)
+    measured = _foot_vertical_forces(with_sphere_offsets(gait3d, truth), q, qd)
+    fit = fit_sphere_offsets(gait3d, q, qd, measured, BODY_WEIGHT, regularization=0.0)
+    assert fit.status in ("Solve_Succeeded", "Solved_To_Acceptable_Level")
+    assert max(fit.rms_before_pct_bw.values()) > 20 and max(fit.rms_after_pct_bw.values()) < 0.1
+    error = np.array([np.asarray(fit.offsets[k]) - d for k, d in truth.items()])  # m
+    assert np.max(np.abs(error[:, 1])) < 2e-4  # every sphere's height within 0.2 mm
+    assert np.max(np.abs(error)) < 3e-3  # along and across the foot (seen only through foot rotation): 3 mm
+
+
+def test_offsets_are_bounded(gait3d):
+    q, qd = _rocking_motion(gait3d)
+    raised = with_sphere_offsets(gait3d, {s.name: (0.0, 0.05, 0.0) for s in gait3d.contact_spheres})
+    fit = fit_sphere_offsets(gait3d, q, qd, _foot_vertical_forces(raised, q, qd), BODY_WEIGHT,
+                             max_horizontal_m=0.01, max_vertical_m=0.02)
+    offsets = np.array(list(fit.offsets.values()))
+    assert np.all(np.abs(offsets[:, [0, 2]]) <= 0.01 + 1e-8) and np.all(np.abs(offsets[:, 1]) <= 0.02 + 1e-8)
+    assert np.max(offsets[:, 1]) == pytest.approx(0.02, abs=1e-6)  # wants 5 cm, gets the bound
+
+
+def test_moved_spheres_agree_with_mujoco_kinematics(gait3d):
+    """The rewritten MJCF moves exactly the named geoms: MuJoCo's own world positions of the moved spheres are
+    the originals plus the body-rotated offsets, and nothing else in the compiled model changes."""
+    offset = np.array([0.004, -0.007, 0.002])
+    moved = with_sphere_offsets(gait3d, {"contact_r_s4": offset})
+    a, b = gait3d.compile_fresh(), moved.compile_fresh()
+    da, db = mujoco.MjData(a), mujoco.MjData(b)
+    qpos = np.random.default_rng(3).uniform(-0.3, 0.3, a.nq)
+    da.qpos[:], db.qpos[:] = qpos, qpos
+    mujoco.mj_kinematics(a, da)
+    mujoco.mj_kinematics(b, db)
+    g = mujoco.mj_name2id(a, mujoco.mjtObj.mjOBJ_GEOM, "contact_r_s4")
+    body = a.geom_bodyid[g]
+    np.testing.assert_allclose(db.geom_xpos[g], da.geom_xpos[g] + da.xmat[body].reshape(3, 3) @ offset, atol=1e-12)
+    others = [i for i in range(a.ngeom) if i != g]
+    np.testing.assert_array_equal(db.geom_xpos[others], da.geom_xpos[others])
+    for field in ("body_pos", "body_mass", "body_inertia", "jnt_axis", "geom_size", "geom_user", "actuator_gear"):
+        np.testing.assert_array_equal(getattr(a, field), getattr(b, field))
+
+
+def test_unknown_sphere_is_a_clear_error(gait3d):
+    with pytest.raises(ModelError, match="no geom named 'contact_r_s9'"):
+        with_sphere_offsets(gait3d, {"contact_r_s9": (0, 0, 0)})
+
+
+def test_model_without_spheres_is_a_clear_error():
+    model = load_model("<mujoco><worldbody><body name='b'><joint name='x' type='slide'/>"
+                       "<geom size='0.1' mass='1'/></body></worldbody></mujoco>")
+    with pytest.raises(ModelError, match="needs contact spheres"):
+        fit_sphere_offsets(model, np.zeros((3, 1)), np.zeros((3, 1)), np.zeros((3, 3, 0)), 10.0)
