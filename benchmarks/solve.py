@@ -48,6 +48,8 @@ def overrides(name: str, scheme: str) -> list[str]:
     sets = [f"model.path={DATA / model}", f"trial.ik={DATA / ik}", f"trial.grf={DATA / grf}",
             f"participant.mass_kg={mass}", f"participant.height_m={height}", f"transcription={scheme}",
             f"trial.belt_velocity_m_s={belt if belt else 'null'}"]
+    if name.startswith("gait2392"):  # IK at 60 Hz: the paper's 10 ms mesh would be finer than the data
+        sets.append("mesh.interval_s=0.0167")
     return sets + [f"trial.mapping={mapping}"]
 
 
@@ -98,7 +100,8 @@ def main(argv=None):
             if not args.json:
                 print(_format(row), flush=True)
     medians = {s: {k: statistics.median(r[k] for r in rows if r["scheme"] == s and k in r)
-                   for k in ("build_s", "solve_s", "iterations", "peak_memory_mb")} for s in args.schemes}
+                   for k in ("build_s", "solve_s", "iterations", "peak_memory_mb")}
+               for s in args.schemes if any(r["scheme"] == s and "solve_s" in r for r in rows)}
     if args.json:
         print(json.dumps({"rows": rows, "medians": medians}, indent=2))
         return

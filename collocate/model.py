@@ -232,12 +232,19 @@ class Model:
     @functools.cached_property
     def residual_and_foot_forces_function(self) -> ca.Function:
         """As :attr:`dynamics_residual_function`, plus each foot's total contact force (3 x nfeet, N, ground frame),
-        feet in the order of :attr:`feet`."""
+        feet in the order of :attr:`feet`; the sphere centres are an input ``spheres`` (3 x nsphere, m, body frames;
+        :attr:`sphere_positions` for the model's own), so that one function serves every calibration of them."""
         q, qd, qdd, v_floor = self._symbols_with_floor()
-        tau, feet = self._residual_and_foot_forces(q, qd, qdd, v_floor)
+        spheres = ca.SX.sym("spheres", 3, len(self.contact_spheres))
+        tau, feet = self._residual_and_foot_forces(q, qd, qdd, v_floor, spheres)
         tau, feet = ca.cse([tau, feet])  # shared subexpressions (coupling splines, contact) once: ~20 % fewer
-        return ca.Function("residual_and_foot_forces", [q, qd, qdd, v_floor], [tau, feet],
-                           ["q", "qd", "qdd", "v_floor"], ["tau", "foot_force"])
+        return ca.Function("residual_and_foot_forces", [q, qd, qdd, v_floor, spheres], [tau, feet],
+                           ["q", "qd", "qdd", "v_floor", "spheres"], ["tau", "foot_force"])
+
+    @property
+    def sphere_positions(self) -> np.ndarray:
+        """Contact sphere centres in their body frames (3 x nsphere, m)."""
+        return np.array([s.position for s in self.contact_spheres], float).reshape(-1, 3).T
 
     def _symbols_with_floor(self):
         return (*self._symbols(), ca.SX.sym("v_floor", 3))
@@ -253,10 +260,10 @@ class Model:
         return tuple("right" if s.body.endswith("_r") else "left" if s.body.endswith("_l") else None
                      for s in self.contact_spheres)
 
-    def _residual_and_foot_forces(self, q, qd, qdd, v_floor):
+    def _residual_and_foot_forces(self, q, qd, qdd, v_floor, spheres=None):
         qpos, qvel, qacc = self.expand(q, qd, qdd)
         tp = dynamics.forward_pass(self._mj, qpos, qvel, qacc)
-        loads = self.contact_loads(tp, v_floor)
+        loads = self.contact_loads(tp, v_floor, spheres)
         external = {}
         for s, (force, point) in zip(self.contact_spheres, loads):
             b = self.body_id(s.body)

@@ -161,10 +161,12 @@ def kernel_parameters(ocp: TrackingOCP, scale: np.ndarray) -> np.ndarray:
     """The problem-specific numbers the per-point kernel takes as its ``par`` input (so that the kernel itself
     depends on the model only, and a compiled kernel serves every problem on that model): variable scales (nx),
     dynamics row scales (n), tracking weights of q and q̇ (n each), effort weights (na), the GRF-tracking weight,
-    the floor velocity (3, m/s, ground frame) and the body weight (N)."""
+    the floor velocity (3, m/s, ground frame), the body weight (N) and the contact sphere centres (3 x nsphere,
+    m, body frames, column by column: a calibrated model shares its kernels with the uncalibrated one)."""
     model = ocp.model
     return np.concatenate([scale, _row_scales(model, ocp.mass_kg), ocp.weight_q, ocp.weight_u, ocp.effort_weight,
-                           [ocp.grf_weight], ocp.floor_velocity, [ocp.mass_kg * GRAVITY]])
+                           [ocp.grf_weight], ocp.floor_velocity, [ocp.mass_kg * GRAVITY],
+                           model.sphere_positions.ravel(order="F")])
 
 
 def point_kernel(model: Model) -> ca.Function:
@@ -173,15 +175,15 @@ def point_kernel(model: Model) -> ca.Function:
     Inputs: the scaled point block x̃ = [q, u, a, e]/scale, the reference (q_exp, u_exp, measured foot forces)
     and the parameters of :func:`kernel_parameters`.
     """
-    n, na, nf = model.n, len(model.actuators), len(model.feet)
+    n, na, nf, ns = model.n, len(model.actuators), len(model.feet), len(model.contact_spheres)
     nx = 3 * n + na
     xs, ref = ca.SX.sym("x", nx), ca.SX.sym("ref", 2 * n + 3 * nf)
-    par = ca.SX.sym("par", nx + 3 * n + na + 5)
-    scale, row_scale, w_q, w_u, w_e, w_grf, v_floor, body_weight = ca.vertsplit(
-        par, np.cumsum([0, nx, n, n, n, na, 1, 3, 1]).tolist())
+    par = ca.SX.sym("par", nx + 3 * n + na + 5 + 3 * ns)
+    scale, row_scale, w_q, w_u, w_e, w_grf, v_floor, body_weight, spheres = ca.vertsplit(
+        par, np.cumsum([0, nx, n, n, n, na, 1, 3, 1, 3 * ns]).tolist())
     x = xs * scale
     q, u, a, e = x[:n], x[n:2 * n], x[2 * n:3 * n], x[3 * n:]
-    tau, feet = model.residual_and_foot_forces_function(q, u, a, v_floor)
+    tau, feet = model.residual_and_foot_forces_function(q, u, a, v_floor, ca.reshape(spheres, 3, ns))
     rows = (tau - ca.mtimes(ca.DM(_actuation_matrix(model)), e)) / row_scale
     tracking = ca.dot(w_q, (q - ref[:n]) ** 2) + ca.dot(w_u, (u - ref[n:2 * n]) ** 2)
     if nf:

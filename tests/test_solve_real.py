@@ -58,6 +58,11 @@ def rcnl_tracking_generic_contact(tmp_path_factory, shared_data):
 
 
 @pytest.fixture(scope="session")
+def opencap_tracking(tmp_path_factory, shared_data):
+    return _solve(tmp_path_factory, "opencap_tracking", OPENCAP + NO_KNEE_PENALTIES)
+
+
+@pytest.fixture(scope="session")
 def opencap_kam(tmp_path_factory, shared_data):
     return _solve(tmp_path_factory, "opencap_kam", OPENCAP)
 
@@ -116,6 +121,16 @@ def test_tracking_without_knee_penalties_follows_the_data(rcnl_tracking, rcnl_tr
     assert generic_summary["status"] == "success" and generic_summary["contact_calibration"] is None
     generic = _vertical_grf_rms_pct_bw(generic_solution, generic_out)
     assert all(rms[foot] < generic[foot] - 3.0 for foot in rms)
+
+
+def test_opencap_tracking_without_knee_penalties_follows_the_data(opencap_tracking):
+    """OpenCap walking1 (overground), right stance, fitted spheres: angles within 2° RMS of IK and the stance
+    foot's vertical GRF within 10 % BW RMS (measured: 0.52°, 9.5 % BW; 1.09° and 12.0 % BW with the scaled
+    spheres)."""
+    solution, summary, out = opencap_tracking
+    assert summary["status"] == "success"
+    assert _rms_deg(solution) < 2.0
+    assert _vertical_grf_rms_pct_bw(solution, out)["right"] < 10.0
 
 
 @pytest.mark.xfail(reason="open (issue 5): 10.3 % BW RMS on RCNL's stance foot with the fitted spheres (14.7 with "
