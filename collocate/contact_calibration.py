@@ -49,6 +49,14 @@ class ContactCalibration:
     frames: int
     status: str  # Ipopt's return status
 
+    def describe(self) -> str:
+        """One line: the fit before → after per foot and the largest move."""
+        fit = ", ".join(f"{foot} {self.rms_before_pct_bw[foot]:.0f} → {self.rms_after_pct_bw[foot]:.1f}"
+                        for foot in self.rms_before_pct_bw)
+        largest = 1000 * max((max(abs(v) for v in d) for d in self.offsets.values()), default=0.0)
+        return (f"contact calibration: vertical GRF under IK {fit} % BW RMS; spheres moved up to "
+                f"{largest:.0f} mm ({self.status})")
+
     def summary(self) -> dict:
         """JSON-ready: offsets in mm, RMS values in % BW."""
         return {"status": self.status, "frames": self.frames,

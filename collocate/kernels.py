@@ -31,7 +31,11 @@ def cache_folder() -> Path:
 
 def kernel_key(fn: ca.Function, flags=DEFAULT_FLAGS) -> str:
     """Cache key of a function: sha256 of its serialization, the CasADi version and the compiler flags."""
-    digest = hashlib.sha256(fn.serialize().encode())
+    return _key(fn.serialize(), flags)
+
+
+def _key(source: str, flags) -> str:
+    digest = hashlib.sha256(source.encode())
     digest.update(ca.__version__.encode())
     digest.update(" ".join(flags).encode())
     return digest.hexdigest()[:24]
@@ -39,12 +43,17 @@ def kernel_key(fn: ca.Function, flags=DEFAULT_FLAGS) -> str:
 
 def compiled(fn: ca.Function, flags=DEFAULT_FLAGS, compiler: str | None = None) -> ca.Function:
     """``fn`` as a compiled external function with the same inputs and outputs (built once, then cached)."""
-    key = kernel_key(fn, flags)
-    folder = cache_folder()
-    library = folder / f"{fn.name()}_{key}.so"
+    return compiled_lazily(fn.name(), fn.serialize(), lambda: fn, flags, compiler)
+
+
+def compiled_lazily(name: str, key_source: str, make, flags=DEFAULT_FLAGS, compiler: str | None = None) -> ca.Function:
+    """As :func:`compiled` for the function ``make()`` named ``name``, cached under ``key_source`` (a string that
+    determines the function, e.g. the serialization of what it is derived from): ``make`` runs on a cache miss
+    only, so a warm cache skips building the function."""
+    library = cache_folder() / f"{name}_{_key(key_source, flags)}.so"
     if not library.is_file():
-        _build(fn, library, flags, compiler or os.environ.get("CC", "gcc"))
-    return ca.external(fn.name(), str(library))
+        _build(make(), library, flags, compiler or os.environ.get("CC", "gcc"))
+    return ca.external(name, str(library))
 
 
 def _build(fn: ca.Function, library: Path, flags, compiler: str) -> None:

@@ -331,6 +331,8 @@ def solve(problem: Problem, output_dir: str | os.PathLike | None = None, *, para
     tr = transcribe(setup.ocp, parallel=parallel, threads=threads, compile_kernels=compile_kernels)
     stages = {"problem and data": t1 - t0, "transcription": time.perf_counter() - t1}
     if verbose:
+        if setup.contact_calibration is not None:
+            print(setup.contact_calibration.describe())
         print(tr.describe())
     out = Path(output_dir) if output_dir is not None else None
     if out is not None:

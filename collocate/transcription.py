@@ -19,7 +19,7 @@ or 100 N·m (unactuated rotations), so the NLP does not depend on units.
 from __future__ import annotations
 
 import functools
-
+import inspect
 import time
 from dataclasses import dataclass, field
 
@@ -214,12 +214,16 @@ def model_kernels(model: Model, compile_kernels: bool = False) -> tuple[ca.Funct
     depend on the model only, so a second problem or scheme on the same model (Hermite–Simpson's trapezoidal warm
     start, a study) reuses them."""
     kernel = point_kernel(model)
-    kernels = derivative_kernels(kernel)
-    if compile_kernels:
-        from .kernels import compiled
+    if not compile_kernels:
+        return kernel, derivative_kernels(kernel)
+    from .kernels import compiled_lazily
 
-        kernels = {name: compiled(fn) for name, fn in kernels.items()}
-    return kernel, kernels
+    # the derivative kernels follow from the point kernel and derivative_kernels' code: key on those, and build
+    # the (large) derivative SX functions only when the cache misses
+    source = kernel.serialize() + inspect.getsource(derivative_kernels)
+    derived = functools.lru_cache(maxsize=None)(lambda: derivative_kernels(kernel))
+    return kernel, {name: compiled_lazily(f"point_{name}", source + name, lambda name=name: derived()[name])
+                    for name in ("jacobian", "gradient", "hessian")}
 
 
 def _map(fn: ca.Function, points: int, parallel: str, threads: int) -> ca.Function:

@@ -30,3 +30,23 @@ def test_compiled_kernel_matches_and_is_cached(tmp_path, monkeypatch):
     kernels.compiled(fn)  # second request: loaded from the cache, not rebuilt
     assert libraries[0].stat().st_mtime_ns == stamp
     assert kernels.kernel_key(fn) != kernels.kernel_key(fn, ("-O0", "-fPIC", "-shared"))
+
+
+def test_lazy_kernel_is_built_only_on_a_cache_miss(tmp_path, monkeypatch):
+    """compiled_lazily: the function is made (and compiled) once per key; a warm cache never calls ``make``, and
+    another key source is another library."""
+    monkeypatch.setenv("COLLOCATE_CACHE", str(tmp_path))
+    made = []
+
+    def make():
+        made.append(1)
+        return _small_function()
+
+    first = kernels.compiled_lazily("small_kernel", "source A", make)
+    again = kernels.compiled_lazily("small_kernel", "source A", make)
+    assert len(made) == 1
+    x, p = np.arange(4.0), np.array([0.5, -1.0])
+    np.testing.assert_allclose(np.array(again(x, p)[0]), np.array(_small_function()(x, p)[0]), rtol=1e-12)
+    np.testing.assert_allclose(np.array(first(x, p)[1]), np.array(_small_function()(x, p)[1]), rtol=1e-12)
+    kernels.compiled_lazily("small_kernel", "source B", make)
+    assert len(made) == 2 and len(list((tmp_path / "kernels").glob("small_kernel_*.so"))) == 2
