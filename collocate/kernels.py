@@ -3,7 +3,9 @@
 The per-point Jacobian and Hessian kernels dominate a solve (about 70 % of a trapezoidal one); compiled they run
 7–11× faster than CasADi's SX virtual machine. Building them takes minutes (gcc -O1 on ~15 MB of C for a full
 body model), so the shared library is cached under a key that hashes the function itself (its serialization
-contains the model's constants), the CasADi version and the compiler flags: the compile is paid once per model.
+contains the model's constants) — or, for the derivative kernels, what they are derived from (:func:`compiled_lazily`)
+— with the CasADi version and the compiler flags: the compile is paid once per model, and contact calibrations
+(sphere centres are a kernel parameter) share it.
 
 Cache folder: ``$COLLOCATE_CACHE`` or ``~/.cache/collocate/kernels``.
 """
