@@ -12,22 +12,19 @@ for OpenSim feet), bounded and regularised toward the generic positions, so that
 
     minimise   mean over frames and feet of ((F_y,model − F_y,measured) / BW)²  +  λ · Σ |offset / 1 cm|²
 
-a small NLP (3 variables per sphere) solved by Ipopt in well under a second. :func:`with_sphere_offsets` writes
+a small NLP (3 variables per sphere) solved by Ipopt (limited-memory Hessian) in about a second. :func:`with_sphere_offsets` writes
 the result back into the MJCF text, so the calibrated model is an ordinary model file.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
-
 from pathlib import Path
 from xml.etree import ElementTree
 
 import casadi as ca
 import numpy as np
 
-from . import dynamics
-from .contact import sphere_contact
 from .errors import ModelError
 from .model import Model, load_model
 
@@ -89,7 +86,7 @@ def fit_sphere_offsets(model: Model, q, qd, measured_force, body_weight_n: float
     measured = np.asarray(measured_force, float)
     frames, ns = q.shape[0], len(spheres)
     v_floor = np.zeros(3) if floor_velocity is None else np.asarray(floor_velocity, float)
-    generic = ca.DM(np.array([s.position for s in spheres]).T)
+    generic = ca.DM(model.sphere_positions)
     offset_cm = ca.SX.sym("offset_cm", 3, ns)
     forces = sphere_forces_function(model).map(frames)(q.T, qd.T, np.tile(v_floor[:, None], frames),
                                                         ca.repmat(generic + offset_cm / 100, 1, frames))
