@@ -61,16 +61,6 @@ class ContactCalibration:
                 "vertical_grf_rms_pct_bw": {"before": self.rms_before_pct_bw, "after": self.rms_after_pct_bw}}
 
 
-def sphere_forces_function(model: Model) -> ca.Function:
-    """(q, q̇, v_floor, P) -> per-sphere contact force on the foot (3 x nsphere, N, ground frame), with the sphere
-    centres P (3 x nsphere, m) in their body frames as an input."""
-    q, qd = ca.SX.sym("q", model.n), ca.SX.sym("qd", model.n)
-    v_floor, positions = ca.SX.sym("v_floor", 3), ca.SX.sym("P", 3, len(model.contact_spheres))
-    loads = model.contact_loads(model.tree(q, qd), v_floor, positions)
-    forces = ca.horzcat(*[model.rotate_to_ground(f) for f, _ in loads])
-    return ca.Function("sphere_forces", [q, qd, v_floor, positions], [forces], ["q", "qd", "v_floor", "P"], ["force"])
-
-
 def fit_sphere_offsets(model: Model, q, qd, measured_force, body_weight_n: float, floor_velocity=None,
                        max_horizontal_m: float = MAX_HORIZONTAL_OFFSET_M,
                        max_vertical_m: float = MAX_VERTICAL_OFFSET_M,
@@ -88,8 +78,8 @@ def fit_sphere_offsets(model: Model, q, qd, measured_force, body_weight_n: float
     v_floor = np.zeros(3) if floor_velocity is None else np.asarray(floor_velocity, float)
     generic = ca.DM(model.sphere_positions)
     offset_cm = ca.SX.sym("offset_cm", 3, ns)
-    forces = sphere_forces_function(model).map(frames)(q.T, qd.T, np.tile(v_floor[:, None], frames),
-                                                        ca.repmat(generic + offset_cm / 100, 1, frames))
+    forces = model.contact_function.map(frames)(q.T, qd.T, np.tile(v_floor[:, None], frames),
+                                                 ca.repmat(generic + offset_cm / 100, 1, frames))[0]
     vertical = ca.reshape(forces[VERTICAL, :], ns, frames)  # column = frame
     feet = np.array(model.sphere_feet)
     per_foot = ca.mtimes(ca.DM(np.array([feet == f for f in model.feet], float)), vertical)  # nfeet x frames

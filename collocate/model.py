@@ -286,14 +286,15 @@ class Model:
     @functools.cached_property
     def contact_function(self) -> ca.Function:
         """Per-sphere forces on the feet (3 x nsphere, N) and application points (3 x nsphere, m), ground frame,
-        at (q, q̇, v_floor)."""
+        at (q, q̇, v_floor, spheres); ``spheres``: the sphere centres (3 x nsphere, m, body frames;
+        :attr:`sphere_positions` for the model's own)."""
         q, qd, _, v_floor = self._symbols_with_floor()
-        tp = self.tree(q, qd)
-        loads = self.contact_loads(tp, v_floor)
+        spheres = ca.SX.sym("spheres", 3, len(self.contact_spheres))
+        loads = self.contact_loads(self.tree(q, qd), v_floor, spheres)
         forces = [self.rotate_to_ground(f) for f, _ in loads]
         points = [self.to_ground(p) for _, p in loads]
-        return ca.Function("contact", [q, qd, v_floor], [ca.horzcat(*forces), ca.horzcat(*points)],
-                           ["q", "qd", "v_floor"], ["force", "point"])
+        return ca.Function("contact", [q, qd, v_floor, spheres], [ca.horzcat(*forces), ca.horzcat(*points)],
+                           ["q", "qd", "v_floor", "spheres"], ["force", "point"])
 
     @functools.cached_property
     def kinematics_function(self) -> ca.Function:
@@ -344,7 +345,8 @@ class Model:
         q, qd = np.atleast_2d(np.asarray(q, float)), np.atleast_2d(np.asarray(qd, float))
         frames, ns = q.shape[0], len(self.contact_spheres)
         v_floor = np.zeros(3) if floor_velocity is None else np.asarray(floor_velocity, float)
-        forces, points = self.contact_function.map(frames)(q.T, qd.T, np.tile(v_floor[:, None], frames))
+        forces, points = self.contact_function.map(frames)(q.T, qd.T, np.tile(v_floor[:, None], frames),
+                                                           np.tile(self.sphere_positions, frames))
         # mapped outputs stand side by side: column = frame·nsphere + sphere
         return tuple(np.array(x).reshape(3, frames, ns).transpose(1, 2, 0) for x in (forces, points))
 

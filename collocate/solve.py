@@ -158,11 +158,13 @@ def prepare(problem: Problem) -> Setup:
     trial = load_problem_trial(problem)
     start, end = check_against_trial(problem, trial)
     intervals = max(1, int(round((end - start) / problem.mesh_interval_s)))
+    grid = np.linspace(start, end, 10 * intervals + 1)
+    floor_velocity = _floor_velocity(problem, model, trial, grid)
     calibration = None
     if problem.calibrate_contact:
-        model, calibration = calibrate_contact(problem, model, trial, start, end)
+        times = np.linspace(start, end, 2 * intervals + 1)  # half the mesh interval
+        model, calibration = calibrate_contact(problem, model, trial, times, floor_velocity)
     reference = lambda times: trial_kinematics(trial, model, times, problem)  # noqa: E731
-    grid = np.linspace(start, end, 10 * intervals + 1)
     moments = knee_moments_of_trial(model, trial, grid, problem)
     hs, to = _stance_in(trial.events(problem.affected_side, problem.event_threshold_n).stances(), start, end)
     kfm_peak = max(analysis.peaks(grid, moments["kfm"], hs, to))
@@ -171,7 +173,6 @@ def prepare(problem: Problem) -> Setup:
         raise problem_error(problem, "goals.effort.factors", f"the trial's peak external knee flexion moment is "
                             f"{kfm_peak:.3g} N·m; the kfm_rule needs a positive peak")
     wq, wu = _tracking_weights(problem, model)
-    floor_velocity = _floor_velocity(problem, model, trial, grid)
     ocp = TrackingOCP(model=model, start=start, end=end, intervals=intervals, scheme=problem.transcription,
                       reference=reference, weight_q=wq, weight_u=wu,
                       effort_weight=_effort_weights(problem, model, kfm_peak),
@@ -183,17 +184,15 @@ def prepare(problem: Problem) -> Setup:
     return Setup(problem, model, trial, start, end, intervals, pre, kfm_peak, ocp, contact_calibration=calibration)
 
 
-def calibrate_contact(problem: Problem, model: Model, trial, start: float, end: float):
-    """(calibrated model, ContactCalibration): the spheres fitted to the trial's IK and vertical GRF over the
-    window, sampled at half the mesh interval (:mod:`collocate.contact_calibration`)."""
+def calibrate_contact(problem: Problem, model: Model, trial, times, floor_velocity):
+    """(calibrated model, ContactCalibration): the spheres fitted to the trial's IK and vertical GRF at ``times``
+    (s), the floor moving at ``floor_velocity`` (3,) m/s (:mod:`collocate.contact_calibration`)."""
     from .contact_calibration import fit_sphere_offsets, with_sphere_offsets
 
-    times = np.linspace(start, end, 2 * max(1, int(round((end - start) / problem.mesh_interval_s))) + 1)
     q, qd, _ = trial_kinematics(trial, model, times, problem)
     horizontal, vertical = problem.calibration_max_offset_m
     calibration = fit_sphere_offsets(model, q, qd, _measured_grf(trial, model)(times), problem.mass_kg * GRAVITY,
-                                     _floor_velocity(problem, model, trial, times), max_horizontal_m=horizontal,
-                                     max_vertical_m=vertical)
+                                     floor_velocity, max_horizontal_m=horizontal, max_vertical_m=vertical)
     return with_sphere_offsets(model, calibration.offsets), calibration
 
 

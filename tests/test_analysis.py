@@ -307,7 +307,7 @@ def test_motion_from_states_sums_the_contact_spheres(model):
     q[:, model.coordinate_index("pelvis_ty")] = 0.93 - 0.015  # feet pressed into the floor
     qd = np.zeros_like(q)
     mo = A.motion_from_states(model, np.arange(3) * DT, q[:3], qd[:3], "right")
-    forces, points = model.contact_function(q[1], qd[1], np.zeros(3))
+    forces, points = model.contact_function(q[1], qd[1], np.zeros(3), model.sphere_positions)
     forces, points = np.array(forces), np.array(points)
     right = [k for k, s in enumerate(model.contact_spheres) if s.body.endswith("_r")]
     np.testing.assert_allclose(mo.feet["right"].force[1], forces[:, right].sum(axis=1), rtol=1e-12)

@@ -83,7 +83,7 @@ def test_contact_generalized_forces_equal_jacobian_transpose_of_sphere_forces():
     q[model.coordinate_index("pelvis_ty")] = mj.key_qpos[key][model.coordinate_index("pelvis_ty")] - 0.015
     qd = rng.normal(scale=0.05, size=q.size)  # slow enough that the feet stay loaded
     zeros = np.zeros(model.n)
-    forces, points = (np.array(x) for x in model.contact_function(q, qd, np.zeros(3)))
+    forces, points = (np.array(x) for x in model.contact_function(q, qd, np.zeros(3), model.sphere_positions))
     assert forces[1].sum() > 100  # vertical (ground Y) load on the feet, N
     without = np.array(model.inverse_dynamics_function(q, qd, zeros, np.zeros((6, mj.nbody)))).ravel()
     with_contact = np.array(model.dynamics_residual_function(q, qd, zeros, np.zeros(3))).ravel()
