@@ -22,9 +22,12 @@ from .transcription import GRAVITY, Transcription, TrackingOCP, transcribe
 
 #: Ipopt defaults (Moco's: convergence and constraint tolerance 1e-4); MUMPS without its own scaling/permuting
 #: halved linear-solver time in the feasibility prototype (performance-notes.md).
+# nlp_scaling_method none: the transcription scales every variable and row itself; Ipopt's gradient-based
+# rescaling on top of it made OpenCap unfiltered walking4 wander (91 iterations, objective up to 400; 27 without),
+# and left the other eleven shared trials' iterations and objectives as they were (benchmarks/solve.py --trials all)
 IPOPT_DEFAULTS = {"tol": 1e-4, "constr_viol_tol": 1e-4, "max_iter": 1000, "mu_strategy": "adaptive",
                   "linear_solver": "mumps", "mumps_permuting_scaling": 0, "mumps_scaling": 0,
-                  "hessian_approximation": "exact", "print_level": 5}
+                  "nlp_scaling_method": "none", "hessian_approximation": "exact", "print_level": 5}
 FOOT_BODY = {"right": "calcn_r", "left": "calcn_l"}
 SIDE_SUFFIX = {"right": "r", "left": "l"}
 UNBOUNDED = 10.0  # rad or m: the box used for coordinates without a range
