@@ -92,20 +92,29 @@ def test_kam_problem_lowers_both_kam_peaks_and_the_first_kfm_peak(rcnl_kam):
     assert kfm["post"][0] <= 1.05 * kfm["pre"][0]
 
 
-@pytest.mark.xfail(reason="open (issue 5): the second (late-stance) KFM peak of the simulation is ~13 N·m against "
-                          "9.6 N·m from the trial's inverse dynamics (~18 N·m with tracking alone, ~24 N·m with the "
-                          "unfitted spheres): the rigid-toed soft-sphere foot unloads differently in pre-swing, and "
-                          "the effort term moves the CoP toward the ankle; see the issue note", strict=False)
+@pytest.mark.xfail(reason="open (issue 5): the second (pre-swing) KFM peak of the simulation is ~13 N·m against "
+                          "9.6 N·m from the trial's inverse dynamics (~18 N·m with tracking alone): the rigid "
+                          "locked-mtp foot's contact force and propulsion end early in pre-swing, so the ground "
+                          "reaction passes behind the knee; less effort weight, a freed mtp or a CoP-fitted "
+                          "calibration make it larger (docs/validation.md)", strict=False)
 def test_kam_problem_does_not_raise_the_second_kfm_peak(rcnl_kam):
     kfm = rcnl_kam[1]["kfm_peaks_nm"]
     assert kfm["post"][1] <= 1.05 * kfm["pre"][1]
 
 
-def test_opencap_kam_problem_lowers_both_kam_peaks(opencap_kam):
+def test_opencap_kam_problem_lowers_both_kam_peaks_and_the_first_kfm_peak(opencap_kam):
     solution, summary, _ = opencap_kam
     assert summary["status"] == "success"
-    kam = summary["kam_peaks_nm"]
+    kam, kfm = summary["kam_peaks_nm"], summary["kfm_peaks_nm"]
     assert all(post < pre for pre, post in zip(kam["pre"], kam["post"]))
+    assert kfm["post"][0] <= 1.05 * kfm["pre"][0]
+
+
+@pytest.mark.xfail(reason="open (issue 5): OpenCap walking1's second (pre-swing) KFM peak rises too, 18.5 → 25.0 N·m "
+                          "(docs/validation.md)", strict=False)
+def test_opencap_kam_problem_does_not_raise_the_second_kfm_peak(opencap_kam):
+    kfm = opencap_kam[1]["kfm_peaks_nm"]
+    assert kfm["post"][1] <= 1.05 * kfm["pre"][1]
 
 
 def test_tracking_without_knee_penalties_follows_the_data(rcnl_tracking, rcnl_tracking_generic_contact):
@@ -134,8 +143,9 @@ def test_opencap_tracking_without_knee_penalties_follows_the_data(opencap_tracki
 
 
 @pytest.mark.xfail(reason="open (issue 5): 10.3 % BW RMS on RCNL's stance foot with the fitted spheres (14.7 with "
-                          "the generic ones); the largest errors are the trailing foot's push-off in the first "
-                          "50 ms (free initial state) and the loading peak", strict=False)
+                          "the generic ones); not the effort term (10.9 % at w_e = 0.01): under the trial's own IK the "
+                          "rigid locked-mtp foot loads and unloads at the wrong times (docs/validation.md)",
+                   strict=False)
 def test_tracking_stance_foot_vertical_grf_within_ten_percent_bw(rcnl_tracking):
     solution, _, out = rcnl_tracking
     assert _vertical_grf_rms_pct_bw(solution, out)[solution.setup.problem.affected_side] < 10.0
