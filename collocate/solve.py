@@ -21,10 +21,10 @@ from .problem import Problem
 from .transcription import GRAVITY, Transcription, TrackingOCP, transcribe
 
 #: Ipopt defaults (Moco's: convergence and constraint tolerance 1e-4); MUMPS without its own scaling/permuting
-#: halved linear-solver time in the feasibility prototype (performance-notes.md).
-# nlp_scaling_method none: the transcription scales every variable and row itself; Ipopt's gradient-based
-# rescaling on top of it made OpenCap unfiltered walking4 wander (91 iterations, objective up to 400; 27 without),
-# and left the other eleven shared trials' iterations and objectives as they were (benchmarks/solve.py --trials all)
+#: halved linear-solver time in the feasibility prototype (performance-notes.md). No NLP rescaling by Ipopt: the
+#: transcription scales every variable and row itself, and Ipopt's gradient-based rescaling on top of it made
+#: OpenCap unfiltered walking4 wander (91 iterations, objective up to 400; 27 without), leaving the other eleven
+#: shared trials as they were (benchmarks/solve.py --trials all, docs/benchmarks.md).
 IPOPT_DEFAULTS = {"tol": 1e-4, "constr_viol_tol": 1e-4, "max_iter": 1000, "mu_strategy": "adaptive",
                   "linear_solver": "mumps", "mumps_permuting_scaling": 0, "mumps_scaling": 0,
                   "nlp_scaling_method": "none", "hessian_approximation": "exact", "print_level": 5}
