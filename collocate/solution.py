@@ -131,21 +131,21 @@ class Solution:
         return out
 
     def tracking_quality(self) -> dict:
-        """How far the solution is from the trial: joint-angle RMS (deg, hinges), pelvis translation RMS (mm),
-        and each foot's vertical GRF RMS difference (% body weight), over the collocation points."""
+        """How far the solution is from the trial, over the collocation points: joint-angle RMS (deg, hinges),
+        pelvis translation RMS (mm), and per foot the vertical and horizontal GRF RMS differences (% body weight)
+        and the CoP's horizontal RMS distance (mm, ground frame; :func:`grf_fit`)."""
         q_ref = self.setup.ocp.reference(self.times)[0]
         hinge = [i for i, c in enumerate(self.model.coordinates) if c.kind == "hinge"]
         slide = [i for i, c in enumerate(self.model.coordinates) if c.kind == "slide"]
-        body_weight = self.setup.problem.mass_kg * GRAVITY
-        feet = self.motion().feet
-        grf = {}
-        for side, sim in feet.items():
-            measured = self.setup.trial.ground_reaction(side, self.times).force[:, 1]
-            grf[side] = float(100 * np.sqrt(np.mean((sim.force[:, 1] - measured) ** 2)) / body_weight)
+        fit = {side: grf_fit(sim, self.setup.trial.ground_reaction(side, self.times),
+                             self.setup.problem.mass_kg * GRAVITY) for side, sim in self.motion().feet.items()}
+        vertical = {side: f["vertical_pct_bw"] for side, f in fit.items()}
         return {"joint_angle_rms_deg": float(np.degrees(np.sqrt(np.mean((self.q - q_ref)[:, hinge] ** 2)))),
                 "translation_rms_mm": float(1000 * np.sqrt(np.mean((self.q - q_ref)[:, slide] ** 2))) if slide else 0.0,
-                "vertical_grf_rms_pct_bw": grf,
-                "vertical_grf_rms_pct_bw_mean": float(np.mean(list(grf.values()))) if grf else float("nan")}
+                "vertical_grf_rms_pct_bw": vertical,
+                "vertical_grf_rms_pct_bw_mean": float(np.mean(list(vertical.values()))) if fit else float("nan"),
+                "horizontal_grf_rms_pct_bw": {side: f["horizontal_pct_bw"] for side, f in fit.items()},
+                "cop_rms_mm": {side: f["cop_mm"] for side, f in fit.items()}}
 
     def headline(self) -> str:
         peaks = self.peak_summary()
@@ -153,6 +153,21 @@ class Solution:
         fmt = lambda p: f"{p['pre'][0]:.1f}/{p['pre'][1]:.1f} → {p['post'][0]:.1f}/{p['post'][1]:.1f} N·m"  # noqa: E731
         return (f"{self.status} after {self.iterations} iterations in {self.solve_seconds:.1f} s "
                 f"(build {self.build_seconds:.1f} s); KAM peaks {fmt(kam)}; KFM peaks {fmt(kfm)}")
+
+
+COP_MIN_LOAD_N = 100.0  # N: CoP distances are compared where both the simulated and the measured load exceed it
+
+
+def grf_fit(simulated, measured, body_weight_n: float) -> dict:
+    """RMS differences of one foot's ground reaction, simulated vs measured (:class:`FootReaction` s on the same
+    times, OpenSim ground frame, Y up): vertical and horizontal force (% body weight), CoP horizontal distance (mm;
+    points where both loads exceed :data:`COP_MIN_LOAD_N`, nan if none)."""
+    difference = simulated.force - measured.force
+    loaded = (simulated.force[:, 1] > COP_MIN_LOAD_N) & (measured.force[:, 1] > COP_MIN_LOAD_N)
+    cop = (simulated.cop - measured.cop)[loaded][:, [0, 2]]
+    return {"vertical_pct_bw": float(100 * np.sqrt(np.mean(difference[:, 1] ** 2)) / body_weight_n),
+            "horizontal_pct_bw": float(100 * np.sqrt(np.mean(np.sum(difference[:, [0, 2]] ** 2, axis=1))) / body_weight_n),
+            "cop_mm": float(1000 * np.sqrt(np.mean(np.sum(cop ** 2, axis=1)))) if loaded.any() else float("nan")}
 
 
 def _table(times, labels, columns) -> Table:

@@ -151,6 +151,26 @@ def test_tracking_stance_foot_vertical_grf_within_ten_percent_bw(rcnl_tracking):
     assert _vertical_grf_rms_pct_bw(solution, out)[solution.setup.problem.affected_side] < 10.0
 
 
+def test_tracking_quality_reports_the_written_ground_reactions(rcnl_tracking):
+    """summary.json["tracking_quality"]: vertical and horizontal GRF (% BW) and CoP (mm) RMS differences per foot
+    equal those recomputed from grf.mot against the trial's force plates (read again from the trial files)."""
+    solution, summary, out = rcnl_tracking
+    quality = summary["tracking_quality"]
+    grf = read_storage(out / "grf.mot")
+    bw = solution.setup.problem.mass_kg * 9.80665
+    for side, s in (("right", "r"), ("left", "l")):
+        measured = solution.setup.trial.ground_reaction(side, grf.time)
+        force = np.column_stack([grf.column(f"ground_force_{s}_v{a}") for a in "xyz"])
+        cop = np.column_stack([grf.column(f"ground_force_{s}_p{a}") for a in "xyz"])
+        horizontal = 100 * np.sqrt(np.mean(np.sum((force - measured.force)[:, [0, 2]] ** 2, axis=1))) / bw
+        loaded = (force[:, 1] > 100.0) & (measured.force[:, 1] > 100.0)
+        cop_mm = 1000 * np.sqrt(np.mean(np.sum((cop - measured.cop)[loaded][:, [0, 2]] ** 2, axis=1)))
+        assert quality["vertical_grf_rms_pct_bw"][side] == pytest.approx(_vertical_grf_rms_pct_bw(solution, out)[side],
+                                                                         rel=1e-3)
+        assert quality["horizontal_grf_rms_pct_bw"][side] == pytest.approx(horizontal, rel=1e-3)
+        assert quality["cop_rms_mm"][side] == pytest.approx(cop_mm, rel=1e-3)
+
+
 def test_contact_calibration_is_reported_and_fits_the_trial(rcnl_tracking):
     """summary.json["contact_calibration"]: the fit under the trial's IK improves the vertical GRF by an order of
     magnitude (the scaled spheres sit 2–3 cm inside the floor in mid-stance), and model.xml carries the moved
