@@ -73,15 +73,22 @@ def _rms_deg(solution):
     return float(np.degrees(np.sqrt(np.mean((solution.q - q_ref)[:, hinge] ** 2))))
 
 
+def _written_and_measured_grf(solution, out):
+    """Per foot: (force (N, 3) N, CoP (N, 3) m) as written in grf.mot, and the trial's measured FootReaction on
+    grf.mot's times — read independently of summary.json."""
+    grf = read_storage(out / "grf.mot")
+    feet = {}
+    for side, s in (("right", "r"), ("left", "l")):
+        written = [np.column_stack([grf.column(f"ground_force_{s}_{k}{a}") for a in "xyz"]) for k in "vp"]
+        feet[side] = (*written, solution.setup.trial.ground_reaction(side, grf.time))
+    return feet
+
+
 def _vertical_grf_rms_pct_bw(solution, out):
     """RMS difference (% BW) of each foot's vertical GRF in grf.mot vs the measured trial, read independently."""
-    grf = read_storage(out / "grf.mot")
     bw = solution.setup.problem.mass_kg * 9.80665
-    rms = {}
-    for side, s in (("right", "r"), ("left", "l")):
-        measured = solution.setup.trial.ground_reaction(side, grf.time).force[:, 1]
-        rms[side] = 100 * np.sqrt(np.mean((grf.column(f"ground_force_{s}_vy") - measured) ** 2)) / bw
-    return rms
+    return {side: 100 * np.sqrt(np.mean((force[:, 1] - measured.force[:, 1]) ** 2)) / bw
+            for side, (force, _, measured) in _written_and_measured_grf(solution, out).items()}
 
 
 def test_kam_problem_lowers_both_kam_peaks_and_the_first_kfm_peak(rcnl_kam):
@@ -156,12 +163,8 @@ def test_tracking_quality_reports_the_written_ground_reactions(rcnl_tracking):
     equal those recomputed from grf.mot against the trial's force plates (read again from the trial files)."""
     solution, summary, out = rcnl_tracking
     quality = summary["tracking_quality"]
-    grf = read_storage(out / "grf.mot")
     bw = solution.setup.problem.mass_kg * 9.80665
-    for side, s in (("right", "r"), ("left", "l")):
-        measured = solution.setup.trial.ground_reaction(side, grf.time)
-        force = np.column_stack([grf.column(f"ground_force_{s}_v{a}") for a in "xyz"])
-        cop = np.column_stack([grf.column(f"ground_force_{s}_p{a}") for a in "xyz"])
+    for side, (force, cop, measured) in _written_and_measured_grf(solution, out).items():
         horizontal = 100 * np.sqrt(np.mean(np.sum((force - measured.force)[:, [0, 2]] ** 2, axis=1))) / bw
         loaded = (force[:, 1] > 100.0) & (measured.force[:, 1] > 100.0)
         cop_mm = 1000 * np.sqrt(np.mean(np.sum((cop - measured.cop)[loaded][:, [0, 2]] ** 2, axis=1)))
