@@ -72,16 +72,43 @@ def project_to_coordinates(model, q, r) -> np.ndarray:
     return out
 
 
+def _pelvis_norms(trans, rot) -> dict:
+    """RMS over time and largest value of the pelvis residual force (N) and moment (N·m) vectors."""
+    return {"pelvis_force_rms_n": float(np.sqrt(np.mean(np.sum(trans**2, axis=1)))),
+            "pelvis_moment_rms_nm": float(np.sqrt(np.mean(np.sum(rot**2, axis=1)))),
+            "pelvis_force_max_n": float(np.max(np.linalg.norm(trans, axis=1))),
+            "pelvis_moment_max_nm": float(np.max(np.linalg.norm(rot, axis=1)))}
+
+
 def _summarize(model, q, r) -> dict:
     mj_dof = {c.name: c.dof_index for c in model.joints}
     trans = r[:, [mj_dof[c] for c in PELVIS_TRANSLATIONS if c in mj_dof]]
     rot = r[:, [mj_dof[c] for c in PELVIS_ROTATIONS if c in mj_dof]]
-    return {"pelvis_force_rms_n": float(np.sqrt(np.mean(np.sum(trans**2, axis=1)))),
-            "pelvis_moment_rms_nm": float(np.sqrt(np.mean(np.sum(rot**2, axis=1)))),
-            "pelvis_force_max_n": float(np.max(np.linalg.norm(trans, axis=1))),
-            "pelvis_moment_max_nm": float(np.max(np.linalg.norm(rot, axis=1))),
+    return {**_pelvis_norms(trans, rot),
             "largest_residual_per_coordinate": dict(zip(model.coordinate_names, np.max(
                 np.abs(project_to_coordinates(model, q, r)), axis=0).tolist()))}
+
+
+def trial_residuals(model, times, generalized_forces, body_weight_n: float, height_m: float) -> dict:
+    """How dynamically consistent the trial itself is: the pelvis rows of its inverse dynamics with the measured
+    ground reactions (``generalized_forces``: len(times) × n, coordinate order; N, N·m), which a simulation
+    without residual actuators has to take out of its contact forces. RMS and largest force (N, and RMS in
+    % body weight) and moment (N·m, and RMS in % BW·Ht), and per pelvis coordinate the RMS, the largest
+    absolute value and its time (s)."""
+    times, tau = np.asarray(times, float), np.asarray(generalized_forces, float)
+    index = {name: i for i, name in enumerate(model.coordinate_names)}
+    trans = tau[:, [index[c] for c in PELVIS_TRANSLATIONS if c in index]]
+    rot = tau[:, [index[c] for c in PELVIS_ROTATIONS if c in index]]
+    out = _pelvis_norms(trans, rot)
+    out["pelvis_force_rms_pct_bw"] = 100 * out["pelvis_force_rms_n"] / body_weight_n
+    out["pelvis_moment_rms_pct_bwht"] = 100 * out["pelvis_moment_rms_nm"] / (body_weight_n * height_m)
+    out["per_coordinate"] = {
+        name: {"rms": float(np.sqrt(np.mean(tau[:, index[name]] ** 2))),
+               "max_abs": float(np.max(np.abs(tau[:, index[name]]))),
+               "at_s": float(times[np.argmax(np.abs(tau[:, index[name]]))])}
+        for name in PELVIS_TRANSLATIONS + PELVIS_ROTATIONS if name in index}
+    out["method"] = "inverse dynamics of the trial (filtered IK, measured GRF) over the window; pelvis rows"
+    return out
 
 
 def consistency_check(solution) -> dict:
@@ -94,3 +121,11 @@ def consistency_check(solution) -> dict:
     r_mid = residuals(model, qm, um, am, em, belt)
     return {"mesh": _summarize(model, solution.q[mesh], r_mesh), "midpoint": _summarize(model, qm, r_mid),
             "method": "mujoco.mj_inverse minus contact Jᵀf (mj_jac) and actuator torques; pelvis rows"}
+
+
+def describe_trial_residuals(residuals: dict) -> str:
+    """One line: the trial's pelvis residual RMS (:func:`trial_residuals`) and what it means for the solve."""
+    return (f"trial inverse dynamics: pelvis residuals {residuals['pelvis_force_rms_n']:.0f} N "
+            f"({residuals['pelvis_force_rms_pct_bw']:.1f} % BW), {residuals['pelvis_moment_rms_nm']:.0f} N·m "
+            f"({residuals['pelvis_moment_rms_pct_bwht']:.1f} % BW·Ht) RMS over the window; with no residual "
+            "actuators the simulated ground reactions must supply them")

@@ -262,6 +262,7 @@ def summary_dict(solution: Solution, log: Path | None = None) -> dict:
         **solution.peak_summary(),
         "kfm_peak_experimental_nm": solution.setup.kfm_peak_nm,
         "tracking_quality": solution.tracking_quality(),
+        "trial_residuals": solution.setup.trial_residuals,
         "floor_velocity_m_s": [float(v) for v in solution.floor_velocity],
         "window_s": [solution.setup.start, solution.setup.end],
         "contact_calibration": (None if solution.setup.contact_calibration is None

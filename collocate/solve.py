@@ -16,6 +16,7 @@ import casadi as ca
 import numpy as np
 
 
+from .consistency import describe_trial_residuals, trial_residuals
 from .model import Model, load_model
 from .problem import Problem
 from .transcription import GRAVITY, Transcription, TrackingOCP, transcribe
@@ -48,6 +49,7 @@ class Setup:
     ocp: TrackingOCP
     notes: list = field(default_factory=list)
     contact_calibration: object = None  # a ContactCalibration when the problem asks for one
+    trial_residuals: dict = field(default_factory=dict)  # consistency.trial_residuals of the trial over the window
 
 
 def load_problem_model(problem: Problem) -> Model:
@@ -97,14 +99,15 @@ def inverse_dynamics_of_trial(model: Model, trial, times, problem: Problem) -> n
     return model.inverse_dynamics(q, qd, qdd, measured_wrenches(trial, times))
 
 
-def knee_moments_of_trial(model: Model, trial, times, problem: Problem) -> dict:
-    """External KAM and KFM (N·m) of the affected leg from the trial's inverse dynamics at ``times``. Without a
-    ``knee_adduction`` coordinate (an .osim imported without --add-knee-dofs) the KAM is the ground reactions'
-    frontal moment about the knee centre (:func:`analysis.grf_knee_adduction_moment`), as the baseline reports."""
+def knee_moments_of_trial(model: Model, trial, times, problem: Problem, generalized_forces=None) -> dict:
+    """External KAM and KFM (N·m) of the affected leg from the trial's inverse dynamics at ``times`` (computed,
+    or given as ``generalized_forces``, len(times) × n). Without a ``knee_adduction`` coordinate (an .osim
+    imported without --add-knee-dofs) the KAM is the ground reactions' frontal moment about the knee centre
+    (:func:`analysis.grf_knee_adduction_moment`), as the baseline reports."""
     from . import analysis
 
-    return analysis.knee_moments_of(model, inverse_dynamics_of_trial(model, trial, times, problem),
-                                    trial_motion(model, trial, times, problem), problem.affected_side)
+    tau = inverse_dynamics_of_trial(model, trial, times, problem) if generalized_forces is None else generalized_forces
+    return analysis.knee_moments_of(model, tau, trial_motion(model, trial, times, problem), problem.affected_side)
 
 
 def _effort_weights(problem: Problem, model: Model, kfm_peak_nm: float) -> np.ndarray:
@@ -168,7 +171,9 @@ def prepare(problem: Problem) -> Setup:
         times = np.linspace(start, end, 2 * intervals + 1)  # half the mesh interval
         model, calibration = calibrate_contact(problem, model, trial, times, floor_velocity)
     reference = lambda times: trial_kinematics(trial, model, times, problem)  # noqa: E731
-    moments = knee_moments_of_trial(model, trial, grid, problem)
+    tau = inverse_dynamics_of_trial(model, trial, grid, problem)
+    moments = knee_moments_of_trial(model, trial, grid, problem, tau)
+    residuals = trial_residuals(model, grid, tau, problem.mass_kg * GRAVITY, problem.height_m)
     hs, to = _stance_in(trial.events(problem.affected_side, problem.event_threshold_n).stances(), start, end)
     kfm_peak = max(analysis.peaks(grid, moments["kfm"], hs, to))
     uses_rule = "kfm_rule" in problem.effort.factors.values()
@@ -184,7 +189,8 @@ def prepare(problem: Problem) -> Setup:
                       grf_weight=problem.grf_tracking_weight, measured_grf=_measured_grf(trial, model),
                       floor_velocity=floor_velocity)
     pre = {"time": grid, "kam": moments["kam"], "kfm": moments["kfm"], "stance": (hs, to)}
-    return Setup(problem, model, trial, start, end, intervals, pre, kfm_peak, ocp, contact_calibration=calibration)
+    return Setup(problem, model, trial, start, end, intervals, pre, kfm_peak, ocp, contact_calibration=calibration,
+                 trial_residuals=residuals)
 
 
 def calibrate_contact(problem: Problem, model: Model, trial, times, floor_velocity):
@@ -336,6 +342,7 @@ def solve(problem: Problem, output_dir: str | os.PathLike | None = None, *, para
     if verbose:
         if setup.contact_calibration is not None:
             print(setup.contact_calibration.describe())
+        print(describe_trial_residuals(setup.trial_residuals))
         print(tr.describe())
     out = Path(output_dir) if output_dir is not None else None
     if out is not None:

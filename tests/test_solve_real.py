@@ -8,13 +8,14 @@ from __future__ import annotations
 
 import json
 
+import mujoco
 import numpy as np
 import pytest
 
 from collocate.data import read_storage
 from collocate.problem_file import load_problem
 from collocate import analysis
-from collocate.solve import prepare, solve
+from collocate.solve import prepare, solve, trial_kinematics
 
 from .conftest import ROOT
 from .opensim_oracle import requires_opensim, run_opensim
@@ -112,10 +113,10 @@ def test_opencap_kam_problem_lowers_both_kam_peaks_and_the_first_kfm_peak(openca
     assert kfm["post"][0] <= 1.05 * kfm["pre"][0]
 
 
-@pytest.mark.xfail(reason="open (issue 5): OpenCap walking1's second KFM peak rises 18.1 → 23.6 N·m; it falls just "
-                          "after mid-stance, where the simulated foot carries the plates' force but its CoP is 3 cm "
-                          "behind the plates' (the fit matches the vertical force only; docs/validation.md)",
-                   strict=False)
+@pytest.mark.xfail(reason="open (issue 5): OpenCap walking1's second KFM peak rises 18.1 → 23.6 N·m. It falls just "
+                          "after mid-stance, where the trial's own inverse dynamics needs a −15 to −25 N·m pelvis tilt "
+                          "residual; with no residual actuators the simulated CoP moves 3 cm to supply it "
+                          "(docs/validation.md)", strict=False)
 def test_opencap_kam_problem_does_not_raise_the_second_kfm_peak(opencap_kam):
     kfm = opencap_kam[1]["kfm_peaks_nm"]
     assert kfm["post"][1] <= 1.05 * kfm["pre"][1]
@@ -213,10 +214,44 @@ def test_hermite_simpson_midpoint_residuals_are_smaller(rcnl_kam, rcnl_kam_hs):
     assert hs["pelvis_moment_rms_nm"] < trap["pelvis_moment_rms_nm"]
 
 
+def test_trial_residuals_obey_newtons_second_law(rcnl_kam):
+    """summary.json["trial_residuals"]: the pelvis residual force of the trial's own inverse dynamics, checked
+    per ground axis against Newton's second law for the whole body, computed independently: model mass × the
+    centre of mass's acceleration (MuJoCo's subtree COM from mj_kinematics/mj_comPos, differentiated twice)
+    minus gravity minus the measured ground reactions of both feet."""
+    solution, summary, _ = rcnl_kam
+    setup, model = solution.setup, solution.model
+    reported = summary["trial_residuals"]["per_coordinate"]
+    times = setup.knee_moments_pre["time"]
+    q, qd, qdd = trial_kinematics(setup.trial, model, times, setup.problem)
+    qpos = np.array(model.expansion_function.map(len(times))(q.T, qd.T, qdd.T)[0]).T
+    mj = model.compile_fresh()
+    data = mujoco.MjData(mj)
+    com = np.zeros((len(times), 3))
+    for k, qp in enumerate(qpos):
+        data.qpos[:] = qp
+        mujoco.mj_kinematics(mj, data)
+        mujoco.mj_comPos(mj, data)
+        com[k] = model.ground_rotation.T @ (data.subtree_com[0] - model.ground_origin)  # ground frame, m
+    dt = np.diff(times).mean()
+    accel = np.gradient(np.gradient(com, dt, axis=0), dt, axis=0)
+    gravity = model.ground_rotation.T @ mj.opt.gravity
+    grf = sum(setup.trial.ground_reaction(side, times).force for side in ("right", "left"))
+    newton = mj.body_subtreemass[0] * (accel - gravity) - grf  # N, ground frame
+    inner = slice(5, -5)  # np.gradient is one-sided at the ends
+    for axis, name in enumerate(("pelvis_tx", "pelvis_ty", "pelvis_tz")):
+        expected = float(np.sqrt(np.mean(newton[inner, axis] ** 2)))
+        assert expected > 5.0  # the trial is not consistent: a report of zeros must fail
+        # measured: within 0.8 N of 24–37 N (the RMS here leaves out the ends); a 10 % error fails
+        assert abs(reported[name]["rms"] - expected) < 0.05 * expected + 1.0, (name, reported[name], expected)
+    assert summary["trial_residuals"]["pelvis_force_rms_n"] == pytest.approx(
+        np.sqrt(sum(reported[c]["rms"] ** 2 for c in ("pelvis_tx", "pelvis_ty", "pelvis_tz"))))
+
+
 def test_summary_has_the_documented_keys(rcnl_kam):
     _, summary, out = rcnl_kam
     for key in ("status", "iterations", "objective_terms", "kam_peaks_nm", "kfm_peaks_nm", "build_seconds",
-                "solve_seconds", "peak_memory_mb", "versions", "problem_hash", "consistency"):
+                "solve_seconds", "peak_memory_mb", "versions", "problem_hash", "consistency", "trial_residuals"):
         assert key in summary
     assert set(summary["versions"]) >= {"collocate", "casadi", "ipopt", "mujoco"}
     for name in ("states.sto", "controls.sto", "grf.mot", "grf_external_loads.xml", "knee_moments.sto", "ipopt.log"):
