@@ -291,21 +291,31 @@ def _ipopt_summary(log: str) -> str:
     return "\n".join(line for line in log.splitlines() if line.startswith(IPOPT_LINES)) or "(no ipopt.log)"
 
 
-def consistency_section(results) -> str:
-    cols = [(f"{where}.{k}", f"{where} {label}", unit) for where in ("mesh", "midpoint")
-            for k, label, unit in (("pelvis_force_rms_n", "pelvis force RMS (N)", "N"),
-                                   ("pelvis_force_max_n", "pelvis force max (N)", "N"),
-                                   ("pelvis_moment_rms_nm", "pelvis moment RMS (N·m)", "N·m"),
-                                   ("pelvis_moment_max_nm", "pelvis moment max (N·m)", "N·m"))]
+PELVIS_COLUMNS = (("pelvis_force_rms_n", "pelvis force RMS (N)", "N"),
+                  ("pelvis_force_max_n", "pelvis force max (N)", "N"),
+                  ("pelvis_moment_rms_nm", "pelvis moment RMS (N·m)", "N·m"),
+                  ("pelvis_moment_max_nm", "pelvis moment max (N·m)", "N·m"))
+
+
+def _residual_table(results, cols) -> str:
+    """One row per trial of summary.json numbers; ``cols``: (dotted key, header, unit)."""
     head = "".join(f"<th>{_e(label)}</th>" for _, label, _ in cols)
     rows = "".join(f"<tr><th>{_e(r.name)}</th>" + "".join(
-        f"<td>{_sci(_get(r.summary, 'consistency.' + k), 'consistency.' + k, u, r.name)}</td>" for k, _, u in cols)
-        + "</tr>" for r in results)
+        f"<td>{_sci(_get(r.summary, k), k, u, r.name)}</td>" for k, _, u in cols) + "</tr>" for r in results)
+    return f"<table><thead><tr><th>trial</th>{head}</tr></thead><tbody>{rows}</tbody></table>"
+
+
+def consistency_section(results) -> str:
+    solution = [(f"consistency.{where}.{k}", f"{where} {label}", unit) for where in ("mesh", "midpoint")
+                for k, label, unit in PELVIS_COLUMNS]
+    trial = [(f"trial_residuals.{k}", label, unit) for k, label, unit in PELVIS_COLUMNS]
     method = _e(_get(results[0].summary, "consistency.method") or "")
     return (f"<p>Independent check with MuJoCo's own inverse dynamics: {method}. Residual force/moment the model "
             f"would need at the pelvis, at mesh points (≈ constraint tolerance) and midway between collocation "
-            f"points (discretization error).</p><table><thead><tr><th>trial</th>{head}</tr></thead>"
-            f"<tbody>{rows}</tbody></table>")
+            f"points (discretization error).</p>{_residual_table(results, solution)}"
+            f"<p>The trial itself: pelvis residuals of its inverse dynamics with the measured ground reactions over "
+            f"the window. The simulation has no residual actuators, so its ground reactions, and the knee moments "
+            f"after, differ from the plates' by about these loads.</p>{_residual_table(results, trial)}")
 
 
 def _sci(value, key, unit, trial) -> str:
