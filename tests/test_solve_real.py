@@ -113,10 +113,10 @@ def test_opencap_kam_problem_lowers_both_kam_peaks_and_the_first_kfm_peak(openca
     assert kfm["post"][0] <= 1.05 * kfm["pre"][0]
 
 
-@pytest.mark.xfail(reason="open (issue 5): OpenCap walking1's second KFM peak rises 18.1 → 23.6 N·m. It falls just "
-                          "after mid-stance, where the trial's own inverse dynamics needs a −15 to −25 N·m pelvis tilt "
-                          "residual; with no residual actuators the simulated CoP moves 3 cm to supply it "
-                          "(docs/validation.md)", strict=False)
+@pytest.mark.xfail(reason="open (issue 5): OpenCap walking1's second KFM peak rises 18.1 → 23.6 N·m, just after "
+                          "mid-stance, where the trial needs a −15 to −25 N·m pelvis tilt residual: its own kinematics "
+                          "(single support, no residuals) imply a 21–26 N·m peak there, and paper 004's f_fe rule "
+                          "(2.25) does not make the gait change enough (docs/validation.md)", strict=False)
 def test_opencap_kam_problem_does_not_raise_the_second_kfm_peak(opencap_kam):
     kfm = opencap_kam[1]["kfm_peaks_nm"]
     assert kfm["post"][1] <= 1.05 * kfm["pre"][1]
