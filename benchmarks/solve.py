@@ -1,5 +1,6 @@
 """Benchmark: the KAM problem (problems/gupta2022_kam_reduction.yaml) on the shared trials with IK and GRF, for
-both transcriptions — build seconds, solve seconds, iterations, peak memory per trial and scheme, and medians.
+both transcriptions — build seconds, solve seconds, iterations, peak memory per trial and scheme, and medians;
+and per trial the KAM and KFM peaks before → after (N·m) and whether they show paper 004's outcome.
 
     python benchmarks/solve.py [--schemes trapezoidal hermite-simpson] [--trials all|quick] [--json]
 
@@ -70,9 +71,18 @@ def run_one(name: str, scheme: str, compile_kernels: bool = False) -> dict:
 
     problem = load_problem(GUPTA, overrides(name, scheme) + [f"participant.affected_side={affected_side(name)}"])
     solution = solve(problem, None, verbose=False, compile_kernels=compile_kernels)
+    peaks = solution.peak_summary()
     return {"trial": name, "scheme": scheme, "side": problem.affected_side, "status": solution.status,
             "build_s": solution.build_seconds, "solve_s": solution.solve_seconds,
-            "iterations": solution.iterations, "peak_memory_mb": solution.peak_memory_mb}
+            "iterations": solution.iterations, "peak_memory_mb": solution.peak_memory_mb,
+            "kam_peaks_nm": peaks["kam_peaks_nm"], "kfm_peaks_nm": peaks["kfm_peaks_nm"]}
+
+
+def meets_paper_result(row: dict) -> bool:
+    """Paper 004's outcome on this trial: both KAM peaks below the trial's, neither KFM peak more than 5 % above."""
+    kam, kfm = row["kam_peaks_nm"], row["kfm_peaks_nm"]
+    return (all(post < pre for pre, post in zip(kam["pre"], kam["post"]))
+            and all(post <= 1.05 * pre for pre, post in zip(kfm["pre"], kfm["post"])))
 
 
 def main(argv=None):
@@ -109,13 +119,20 @@ def main(argv=None):
     for scheme, m in medians.items():
         print(f"median {scheme:<16} build {m['build_s']:5.1f} s  solve {m['solve_s']:6.1f} s  "
               f"iterations {m['iterations']:5.0f}  peak memory {m['peak_memory_mb']:6.0f} MB")
+    for scheme in medians:
+        solved = [r for r in rows if r["scheme"] == scheme and "kam_peaks_nm" in r]
+        print(f"{scheme}: paper 004's outcome (both KAM peaks lower, KFM peaks ≤ +5 %) on "
+              f"{sum(map(meets_paper_result, solved))} of {len(solved)} trials")
 
 
 def _format(row: dict) -> str:
     if "solve_s" not in row:
         return f"{row['trial']:<30} {row['scheme']:<16} {row['status']}"
+    peaks = "  ".join(f"{name.upper()} " + "/".join(f"{v:.1f}" for v in row[f"{name}_peaks_nm"]["pre"]) + " → "
+                      + "/".join(f"{v:.1f}" for v in row[f"{name}_peaks_nm"]["post"]) for name in ("kam", "kfm"))
     return (f"{row['trial']:<30} {row['scheme']:<16} {row['side']:<5} build {row['build_s']:5.1f} s  "
-            f"solve {row['solve_s']:6.1f} s  {row['iterations']:4d} it  {row['peak_memory_mb']:6.0f} MB  {row['status']}")
+            f"solve {row['solve_s']:6.1f} s  {row['iterations']:4d} it  {row['peak_memory_mb']:6.0f} MB  {row['status']}"
+            f"  {peaks} N·m  {'meets' if meets_paper_result(row) else 'misses'} paper 004's outcome")
 
 
 if __name__ == "__main__":
