@@ -3,6 +3,7 @@ both transcriptions — build seconds, solve seconds, iterations, peak memory pe
 and per trial the KAM and KFM peaks before → after (N·m) and whether they show paper 004's outcome.
 
     python benchmarks/solve.py [--schemes trapezoidal hermite-simpson] [--trials all|quick] [--json]
+                               [--set FIELD=VALUE ...]
 
 Each solve runs in its own process (so peak memory is per solve). The leg is the right one where the trial has
 a complete right stance, else the left. Targets (issue 5, this 2-core machine): trapezoidal median solve ≤ 10 s,
@@ -64,12 +65,14 @@ def affected_side(name: str) -> str:
     return "right" if trial.windows("right") else "left"
 
 
-def run_one(name: str, scheme: str, compile_kernels: bool = False) -> dict:
-    """Solve one trial and scheme in this process; the figures of one benchmark row."""
+def run_one(name: str, scheme: str, compile_kernels: bool = False, extra=()) -> dict:
+    """Solve one trial and scheme in this process; the figures of one benchmark row. ``extra``: further
+    ``--set`` overrides of the problem file."""
     from collocate.problem_file import load_problem
     from collocate.solve import solve
 
-    problem = load_problem(GUPTA, overrides(name, scheme) + [f"participant.affected_side={affected_side(name)}"])
+    problem = load_problem(GUPTA, overrides(name, scheme) + [f"participant.affected_side={affected_side(name)}",
+                                                              *extra])
     solution = solve(problem, None, verbose=False, compile_kernels=compile_kernels)
     peaks = solution.peak_summary()
     return {"trial": name, "scheme": scheme, "side": problem.affected_side, "status": solution.status,
@@ -92,17 +95,21 @@ def main(argv=None):
     parser.add_argument("--json", action="store_true")
     parser.add_argument("--compile-kernels", action="store_true",
                         help="compiled per-point kernels (built once per model, cached; the first build is not timed)")
+    parser.add_argument("--set", action="append", default=[], metavar="FIELD=VALUE", dest="overrides",
+                        help="override a field of the problem file for every trial (as `collocate solve --set`)")
     parser.add_argument("--one", nargs=3, metavar=("TRIAL", "SCHEME", "COMPILE"), help=argparse.SUPPRESS)
     args = parser.parse_args(argv)
     if args.one:
-        print(json.dumps(run_one(args.one[0], args.one[1], args.one[2] == "1")))
+        print(json.dumps(run_one(args.one[0], args.one[1], args.one[2] == "1", args.overrides)))
         return
     names = QUICK if args.trials == "quick" else list(TRIALS) if args.trials == "all" else args.trials.split(",")
     rows = []
     for scheme in args.schemes:
         for name in names:
             flag = "1" if args.compile_kernels else "0"
-            proc = subprocess.run([sys.executable, __file__, "--one", name, scheme, flag], capture_output=True, text=True)
+            sets = [f"--set={o}" for o in args.overrides]
+            proc = subprocess.run([sys.executable, __file__, "--one", name, scheme, flag, *sets], capture_output=True,
+                                  text=True)
             try:
                 row = json.loads(proc.stdout.strip().splitlines()[-1])
             except (IndexError, json.JSONDecodeError):

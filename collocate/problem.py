@@ -95,6 +95,9 @@ class Problem:
     # ± (rad for hinges, m for slides) around the data for coordinates without a relative bound of their own;
     # problem_file.resolve() turns it into explicit relative entries of ``bounds``
     around_data_default: tuple[float, float] | None = None
+    # the affected knee's external flexion moment at most this % of the trial's peak in each stance half (not in
+    # paper 004; None = no bound)
+    kfm_max_pct: float | None = None
     resolved: bool = False  # True once coordinate/actuator patterns are expanded against a model
     import_options: dict = field(default_factory=dict)  # for an .osim model: add_knee_dofs, contact, lock
     solver: dict = field(default_factory=dict)  # Ipopt options (tol, max_iter, linear_solver, ...)

@@ -202,11 +202,12 @@ def _describe(schema: dict) -> str:
     if "enum" in schema:
         return "one of " + ", ".join(map(str, schema["enum"]))
     types = schema.get("type", [])
-    words = " or ".join(_TYPE_WORDS[t] for t in ([types] if isinstance(types, str) else types)) or "a value"
+    types = [types] if isinstance(types, str) else types
+    words = " or ".join(_TYPE_WORDS[t] for t in types if t != "null") or "a value"
     for key, sign in (("minimum", "≥"), ("exclusiveMinimum", ">"), ("maximum", "≤")):
         if key in schema:
             words += f" {sign} {schema[key]:g}"
-    return words
+    return words + (" or null" if "null" in types else "")
 
 
 def _fits(schema: dict, value) -> bool:
@@ -408,6 +409,7 @@ class _Builder:
             bounds=self.bounds(data["bounds"]),
             around_data_default=None if around is None else (math.radians(around["rotations_deg"]),
                                                              float(around["translations_m"])),
+            kfm_max_pct=_float_or_none(data["bounds"]["knee_flexion_moment_max_pct"]),
             initial_states=data["initial_guess"]["states"], initial_excitations=data["initial_guess"]["excitations"],
             zero_initial_excitations=self.patterns("initial_guess.zero_excitations",
                                                    data["initial_guess"]["zero_excitations"]),

@@ -161,6 +161,11 @@ SCHEMA: dict = {
                 "rotations_deg": _num("± in degrees for hinges", minimum=0),
                 "translations_m": _num("± in m for slides", minimum=0),
             }, required=["rotations_deg", "translations_m"]),
+            "knee_flexion_moment_max_pct": {
+                "type": ["number", "null"], "exclusiveMinimum": 0, "default": None,
+                "description": "not in paper 004: the affected knee's external flexion moment (N·m) at most this "
+                               "percent of the trial's peak, in each half of the stance (e.g. 105); a bound on the "
+                               "knee flexion actuator's excitation. null: no bound"},
         }, default={}),
         "initial_guess": _obj("the initial guess", {
             "states": {"enum": ["data"], "default": "data",

@@ -175,7 +175,8 @@ def prepare(problem: Problem) -> Setup:
     moments = knee_moments_of_trial(model, trial, grid, problem, tau)
     residuals = trial_residuals(model, grid, tau, problem.mass_kg * GRAVITY, problem.height_m)
     hs, to = _stance_in(trial.events(problem.affected_side, problem.event_threshold_n).stances(), start, end)
-    kfm_peak = max(analysis.peaks(grid, moments["kfm"], hs, to))
+    kfm_peaks = analysis.peaks(grid, moments["kfm"], hs, to)
+    kfm_peak = max(kfm_peaks)
     uses_rule = "kfm_rule" in problem.effort.factors.values()
     if uses_rule and not kfm_peak > 0:
         raise problem_error(problem, "goals.effort.factors", f"the trial's peak external knee flexion moment is "
@@ -187,7 +188,7 @@ def prepare(problem: Problem) -> Setup:
                       q_bounds=_bounds_function(problem, model, reference),
                       guess_excitation=_guess_excitation(problem, model, trial), mass_kg=problem.mass_kg,
                       grf_weight=problem.grf_tracking_weight, measured_grf=_measured_grf(trial, model),
-                      floor_velocity=floor_velocity)
+                      floor_velocity=floor_velocity, e_bounds=_kfm_ceiling(problem, model, (hs, to), kfm_peaks))
     pre = {"time": grid, "kam": moments["kam"], "kfm": moments["kfm"], "stance": (hs, to)}
     return Setup(problem, model, trial, start, end, intervals, pre, kfm_peak, ocp, contact_calibration=calibration,
                  trial_residuals=residuals)
@@ -232,6 +233,45 @@ def _guess_excitation(problem: Problem, model: Model, trial):
         return e
 
     return guess
+
+
+def _kfm_ceiling(problem: Problem, model: Model, stance: tuple[float, float], kfm_peaks_nm):
+    """e_bounds(times) for ``bounds.knee_flexion_moment_max_pct``, or None when it is off: the affected knee's
+    external flexion moment −s·F·e (s = the knee_angle coordinate's flexion sign, F = the actuator's optimal
+    force, N·m) at most peak + (pct − 100) % of |peak| in each half of the stance, with the trial's peaks (N·m)
+    of those halves; no bound outside the stance."""
+    from . import analysis
+    from .problem_file import problem_error
+
+    if problem.kfm_max_pct is None:
+        return None
+    side = problem.affected_side
+    coordinate = f"knee_angle_{analysis.SUFFIX[side]}"
+    actuators = [j for j, a in enumerate(model.actuators) if a.coordinate == coordinate]
+    if not actuators:
+        raise problem_error(problem, "bounds.knee_flexion_moment_max_pct",
+                            f"the model has no actuator on {coordinate} to bound")
+    j, force = actuators[0], model.actuators[actuators[0]].optimal_force
+    sign = analysis.coordinate_sign(model, coordinate, side, "flexion")
+    ceilings = [p + (problem.kfm_max_pct - 100.0) / 100.0 * abs(p) for p in kfm_peaks_nm]  # N·m
+    hs, to = stance
+    mid = 0.5 * (hs + to)
+
+    def e_bounds(times):
+        times = np.asarray(times, float)
+        lo, hi = -np.ones((times.size, len(model.actuators))), np.ones((times.size, len(model.actuators)))
+        ceiling = np.full(times.size, np.inf)
+        ceiling[(times >= hs) & (times <= mid)] = ceilings[0]
+        second = (times >= mid) & (times <= to)
+        ceiling[second] = np.minimum(ceiling[second], ceilings[1])
+        limit = ceiling / force  # excitation of the largest allowed moment
+        if sign > 0:  # KFM = −F·e ≤ ceiling  ⇔  e ≥ −ceiling / F
+            lo[:, j] = np.maximum(-1.0, -limit)
+        else:
+            hi[:, j] = np.minimum(1.0, limit)
+        return lo, hi
+
+    return e_bounds
 
 
 def _stance_in(stances, start, end) -> tuple[float, float]:

@@ -56,6 +56,7 @@ class TrackingOCP:
     grf_weight: float = 0.0  # weight of Σ_feet |F_model − F_measured|² / (body weight)²; 0 = off
     measured_grf: object = None  # measured_grf(times) -> (len, 3, nfeet) N, ground frame, feet as model.feet
     floor_velocity: np.ndarray = field(default_factory=lambda: np.zeros(3))  # m/s, ground frame (treadmill belt)
+    e_bounds: object = None  # e_bounds(times) -> (lower, upper) each (len, na), within [−1, 1]; None: [−1, 1]
 
 
 def collocation_times(start: float, end: float, intervals: int, scheme: str) -> np.ndarray:
@@ -326,17 +327,27 @@ def _defects(X, scale, n, na, times, scheme):
 
 
 def _bounds(ocp, times, q_ref, u_ref, a_ref, scale):
-    n, na = ocp.model.n, len(ocp.model.actuators)
+    n = ocp.model.n
     q_lo, q_hi = ocp.q_bounds(times)
     s_u, s_a = scale[n:2 * n], scale[2 * n:3 * n]
     u_lo, u_hi = u_ref.min(axis=0) - 3 * s_u, u_ref.max(axis=0) + 3 * s_u
     a_lo, a_hi = a_ref.min(axis=0) - 3 * s_a, a_ref.max(axis=0) + 3 * s_a
     M = times.size
-    lo = np.hstack([q_lo, np.tile(u_lo, (M, 1)), np.tile(a_lo, (M, 1)), -np.ones((M, na))])
-    hi = np.hstack([q_hi, np.tile(u_hi, (M, 1)), np.tile(a_hi, (M, 1)), np.ones((M, na))])
+    e_lo, e_hi = _excitation_bounds(ocp, times)
+    lo = np.hstack([q_lo, np.tile(u_lo, (M, 1)), np.tile(a_lo, (M, 1)), e_lo])
+    hi = np.hstack([q_hi, np.tile(u_hi, (M, 1)), np.tile(a_hi, (M, 1)), e_hi])
     return (lo / scale).ravel(), (hi / scale).ravel()
 
 
+def _excitation_bounds(ocp, times):
+    """(lower, upper) excitations (len(times), na): [−1, 1], narrowed by ``ocp.e_bounds``."""
+    shape = (times.size, len(ocp.model.actuators))
+    if ocp.e_bounds is None:
+        return -np.ones(shape), np.ones(shape)
+    lo, hi = ocp.e_bounds(times)
+    return np.clip(lo, -1, 1), np.clip(hi, -1, 1)
+
+
 def _guess(ocp, times, q_ref, u_ref, a_ref, scale):
-    e = np.clip(ocp.guess_excitation(times), -1, 1)
+    e = np.clip(ocp.guess_excitation(times), *_excitation_bounds(ocp, times))
     return (np.hstack([q_ref, u_ref, a_ref, e]) / scale).ravel()

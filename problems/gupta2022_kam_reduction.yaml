@@ -86,6 +86,9 @@ bounds:
     "knee_adduction_{affected}": {lower_deg: -10, upper_deg: 10}
   # method.md §2: "the other coordinates within sensible ranges around the data" (choice: ±30°, ±0.2 m).
   around_data_default: {rotations_deg: 30, translations_m: 0.2}
+  # Not in paper 004 and off here: `--set bounds.knee_flexion_moment_max_pct=105` bounds the affected knee's
+  # flexion moment to 105 % of the trial's peak in each half of the stance. Paper 004's penalties alone raise the
+  # second peak on 11 of the 12 shared trials; with the bound all 12 keep it (docs/validation.md).
 
 # Paper 004 §2.3: states from the data; excitations = ID torque / optimal force, knee adduction zero.
 initial_guess:

@@ -122,6 +122,24 @@ def test_opencap_kam_problem_does_not_raise_the_second_kfm_peak(opencap_kam):
     assert kfm["post"][1] <= 1.05 * kfm["pre"][1]
 
 
+def test_kfm_bound_holds_both_kfm_peaks_on_opencap(tmp_path_factory, shared_data):
+    """`bounds.knee_flexion_moment_max_pct: 105` (not paper 004) on the trial where paper 004's penalties raise
+    the second KFM peak: the solve still succeeds and lowers both KAM peaks, and the knee flexion moment that
+    MuJoCo's inverse dynamics gives for the solution's motion with its own contact forces (not the bounded
+    excitation) stays within 5 % of both trial peaks."""
+    solution, summary, _ = _solve(tmp_path_factory, "opencap_kam_kfm_bound",
+                                  OPENCAP + ["bounds.knee_flexion_moment_max_pct=105"])
+    assert summary["status"] == "success"
+    kam, kfm = summary["kam_peaks_nm"], summary["kfm_peaks_nm"]
+    assert all(post < pre for pre, post in zip(kam["pre"], kam["post"]))
+    hs, to = solution.setup.knee_moments_pre["stance"]
+    motion = solution.motion()
+    recomputed = analysis.external_knee_moments(solution.model, motion, "right")["kfm"]
+    peaks = analysis.peaks(solution.times, recomputed, hs, to)
+    assert all(post <= 1.05 * pre + 0.05 for pre, post in zip(kfm["pre"], peaks)), (kfm["pre"], peaks)
+    assert peaks[1] > 0.9 * kfm["pre"][1]  # the bound is what holds it: without it the peak is 23.6 N·m
+
+
 def test_tracking_without_knee_penalties_follows_the_data(rcnl_tracking, rcnl_tracking_generic_contact):
     """Paper 004's formulation (no GRF term) with the participant-fitted spheres: joint angles within 2° RMS of IK,
     the stance foot's vertical GRF within 11 % BW RMS over the window, and both feet at least 3 % BW closer to
