@@ -151,8 +151,24 @@ class Solution:
         peaks = self.peak_summary()
         kam, kfm = peaks["kam_peaks_nm"], peaks["kfm_peaks_nm"]
         fmt = lambda p: f"{p['pre'][0]:.1f}/{p['pre'][1]:.1f} → {p['post'][0]:.1f}/{p['post'][1]:.1f} N·m"  # noqa: E731
+        result = paper_outcome(peaks)
+        verdict = "both KAM peaks lower, KFM peaks within +5 %" if result["met"] else "not paper 004's outcome"
+        if not all(result["kfm_peaks_within_5_pct"]) and self.setup.problem.kfm_max_pct is None:
+            verdict += " (bounds.knee_flexion_moment_max_pct bounds the KFM peaks)"
         return (f"{self.status} after {self.iterations} iterations in {self.solve_seconds:.1f} s "
-                f"(build {self.build_seconds:.1f} s); KAM peaks {fmt(kam)}; KFM peaks {fmt(kfm)}")
+                f"(build {self.build_seconds:.1f} s); KAM peaks {fmt(kam)}; KFM peaks {fmt(kfm)}; {verdict}")
+
+
+KFM_TOLERANCE = 1.05  # paper 004 / issue 5: no KFM peak more than 5 % above the trial's
+
+
+def paper_outcome(peaks: dict) -> dict:
+    """Paper 004's outcome from :meth:`Solution.peak_summary`-style peaks (N·m): per peak whether the KAM fell
+    below the trial's and whether the KFM stayed within 5 % of it, and ``met`` = all four."""
+    kam, kfm = peaks["kam_peaks_nm"], peaks["kfm_peaks_nm"]
+    lower = [post < pre for pre, post in zip(kam["pre"], kam["post"])]
+    within = [post <= KFM_TOLERANCE * pre for pre, post in zip(kfm["pre"], kfm["post"])]
+    return {"kam_peaks_lower": lower, "kfm_peaks_within_5_pct": within, "met": all(lower + within)}
 
 
 COP_MIN_LOAD_N = 100.0  # N: CoP distances are compared where both the simulated and the measured load exceed it
@@ -260,6 +276,7 @@ def summary_dict(solution: Solution, log: Path | None = None) -> dict:
         "objective": solution.objective,
         "objective_terms": solution.terms,
         **solution.peak_summary(),
+        "paper_outcome": paper_outcome(solution.peak_summary()),
         "kfm_peak_experimental_nm": solution.setup.kfm_peak_nm,
         "tracking_quality": solution.tracking_quality(),
         "trial_residuals": solution.setup.trial_residuals,

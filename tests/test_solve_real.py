@@ -266,10 +266,23 @@ def test_trial_residuals_obey_newtons_second_law(rcnl_kam):
         np.sqrt(sum(reported[c]["rms"] ** 2 for c in ("pelvis_tx", "pelvis_ty", "pelvis_tz"))))
 
 
+@pytest.mark.parametrize("fixture", ["rcnl_kam", "opencap_kam"])
+def test_summary_and_headline_state_paper_outcome(fixture, request):
+    """summary.json["paper_outcome"] and the printed headline agree with the peaks: both KAM peaks lower and
+    neither KFM peak above 105 % of the trial's; a missed KFM criterion names the option that bounds it."""
+    solution, summary, _ = request.getfixturevalue(fixture)
+    kam, kfm = summary["kam_peaks_nm"], summary["kfm_peaks_nm"]
+    within = [post <= 1.05 * pre for pre, post in zip(kfm["pre"], kfm["post"])]
+    met = all(post < pre for pre, post in zip(kam["pre"], kam["post"])) and all(within)
+    assert summary["paper_outcome"]["met"] == met and summary["paper_outcome"]["kfm_peaks_within_5_pct"] == within
+    assert ("bounds.knee_flexion_moment_max_pct" in solution.headline()) == (not all(within))
+
+
 def test_summary_has_the_documented_keys(rcnl_kam):
     _, summary, out = rcnl_kam
     for key in ("status", "iterations", "objective_terms", "kam_peaks_nm", "kfm_peaks_nm", "build_seconds",
-                "solve_seconds", "peak_memory_mb", "versions", "problem_hash", "consistency", "trial_residuals"):
+                "solve_seconds", "peak_memory_mb", "versions", "problem_hash", "consistency", "trial_residuals",
+                "paper_outcome"):
         assert key in summary
     assert set(summary["versions"]) >= {"collocate", "casadi", "ipopt", "mujoco"}
     for name in ("states.sto", "controls.sto", "grf.mot", "grf_external_loads.xml", "knee_moments.sto", "ipopt.log"):
