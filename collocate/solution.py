@@ -269,14 +269,15 @@ def summary_dict(solution: Solution, log: Path | None = None) -> dict:
     from .problem import problem_hash
 
     sizes = solution.transcription.sizes()
+    peaks = solution.peak_summary()
     return {
         "status": "success" if solution.success else solution.status,
         "solver_status": solution.status,
         "iterations": solution.iterations,
         "objective": solution.objective,
         "objective_terms": solution.terms,
-        **solution.peak_summary(),
-        "paper_outcome": paper_outcome(solution.peak_summary()),
+        **peaks,
+        "paper_outcome": paper_outcome(peaks),
         "kfm_peak_experimental_nm": solution.setup.kfm_peak_nm,
         "tracking_quality": solution.tracking_quality(),
         "trial_residuals": solution.setup.trial_residuals,
