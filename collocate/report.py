@@ -198,6 +198,10 @@ def headline(results, stats: dict) -> str:
                  f"(change {mean('lever_arm.change.frontal_abs_m', 'cm')} cm)</li>")
     items.append(f"<li>Step width: {mean('step.pre.step_width_m', 'cm')} → {mean('step.post.step_width_m', 'cm')} cm "
                  f"(change {mean('step.change.step_width_m', 'cm')} cm)</li>")
+    outcomes = [_get(r.summary, "paper_outcome.met") for r in results]
+    if all(o is not None for o in outcomes):
+        items.append(f"<li>Paper 004's outcome (both KAM peaks lower, neither KFM peak more than 5 % higher): "
+                     f"{sum(outcomes)} of {len(results)} trial(s) (summary.json paper_outcome)</li>")
     return (f"<p>Means over {len(results)} trial(s); pre = the trial's inverse dynamics over the window, post = "
             f"the simulation.</p><ul class='headline'>{''.join(items)}</ul>")
 

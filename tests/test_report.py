@@ -167,6 +167,16 @@ def test_numbers_match_summary_json(report, solved):
         assert (key, "mean") in stats_checked and (key, "sd") in stats_checked, key
 
 
+def test_headline_counts_the_trials_with_paper_outcome(report, solved):
+    _, text, _ = report
+    headline = text.split("<section id='headline'>", 1)[1].split("</section>", 1)[0]
+    stored = summaries(solved).values()
+    met = sum(all(post < pre for pre, post in zip(s["kam_peaks_nm"]["pre"], s["kam_peaks_nm"]["post"]))
+              and all(post <= 1.05 * pre for pre, post in zip(s["kfm_peaks_nm"]["pre"], s["kfm_peaks_nm"]["post"]))
+              for s in stored)
+    assert f"more than 5 % higher): {met} of {len(stored)} trial(s)" in headline
+
+
 def test_headline_lists_peaks_lever_arm_and_step_width(report):
     _, text, page = report
     headline = text.split("<section id='headline'>", 1)[1].split("</section>", 1)[0]
