@@ -235,6 +235,11 @@ def _guess_excitation(problem: Problem, model: Model, trial):
     return guess
 
 
+#: excitation: ``bounds.knee_flexion_moment_max_pct`` is tightened by this much so that Ipopt's bound relaxation
+#: (bound_relax_factor 1e-8) cannot put the moment above the limit (it did by 2e-6 N·m without it)
+KFM_BOUND_MARGIN = 1e-7
+
+
 def _kfm_ceiling(problem: Problem, model: Model, stance: tuple[float, float], kfm_peaks_nm):
     """e_bounds(times) for ``bounds.knee_flexion_moment_max_pct``, or None when it is off: the affected knee's
     external flexion moment −s·F·e (s = the knee_angle coordinate's flexion sign, F = the actuator's optimal
@@ -264,7 +269,7 @@ def _kfm_ceiling(problem: Problem, model: Model, stance: tuple[float, float], kf
         ceiling[(times >= hs) & (times <= mid)] = ceilings[0]
         second = (times >= mid) & (times <= to)
         ceiling[second] = np.minimum(ceiling[second], ceilings[1])
-        limit = ceiling / force  # excitation of the largest allowed moment
+        limit = ceiling / force - KFM_BOUND_MARGIN  # excitation of the largest allowed moment
         if sign > 0:  # KFM = −F·e ≤ ceiling  ⇔  e ≥ −ceiling / F
             lo[:, j] = np.maximum(-1.0, -limit)
         else:
