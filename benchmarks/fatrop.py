@@ -88,13 +88,13 @@ def stagewise(tr):
 
 
 def run(name: str, compile_kernels: bool, threads: int) -> dict:
+    from collocate.collocation import build
+    from collocate.ipopt import IPOPT_DEFAULTS, run_ipopt
     from collocate.problem_file import load_problem
-    from collocate.solve import IPOPT_DEFAULTS, prepare, run_ipopt
-    from collocate.transcription import transcribe
 
     problem = load_problem(GUPTA, overrides(name, "trapezoidal") + [f"participant.affected_side={affected_side(name)}"])
-    setup = prepare(problem)
-    tr = transcribe(setup.ocp, parallel="thread", threads=threads, compile_kernels=compile_kernels)
+    setup = build(problem, parallel="thread", threads=threads, compile_kernels=compile_kernels)
+    tr = setup.transcription
     ipopt = run_ipopt(tr, {**problem.solver, "print_level": 0})
 
     nlp, (lbz, ubz), z0, to_x, ng = stagewise(tr)

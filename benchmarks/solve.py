@@ -68,8 +68,8 @@ def affected_side(name: str) -> str:
 def run_one(name: str, scheme: str, compile_kernels: bool = False, extra=()) -> dict:
     """Solve one trial and scheme in this process; the figures of one benchmark row. ``extra``: further
     ``--set`` overrides of the problem file."""
+    from collocate.api import solve
     from collocate.problem_file import load_problem
-    from collocate.solve import solve
 
     problem = load_problem(GUPTA, overrides(name, scheme) + [f"participant.affected_side={affected_side(name)}",
                                                               *extra])
@@ -77,7 +77,8 @@ def run_one(name: str, scheme: str, compile_kernels: bool = False, extra=()) -> 
     peaks = solution.peak_summary()
     return {"trial": name, "scheme": scheme, "side": problem.affected_side, "status": solution.status,
             "build_s": solution.build_seconds, "solve_s": solution.solve_seconds,
-            "iterations": solution.iterations, "peak_memory_mb": solution.peak_memory_mb,
+            "iterations": solution.iterations, "objective": solution.objective,
+            "peak_memory_mb": solution.peak_memory_mb,
             "kam_peaks_nm": peaks["kam_peaks_nm"], "kfm_peaks_nm": peaks["kfm_peaks_nm"]}
 
 

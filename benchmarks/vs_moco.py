@@ -149,10 +149,10 @@ def compare_one(name: str, scheme: str, workdir: Path, threads: int = 2, moco_he
                 moco_sparsity: str | None = None, compile_kernels: bool = False,
                 moco_mode: str = "explicit", moco_limit_s: float | None = None) -> dict:
     """Solve one trial and scheme on both sides; one table row."""
-    from collocate import analysis
+    from collocate import mechanics
+    from collocate.api import solve
+    from collocate.conventions import GRAVITY
     from collocate.problem_file import load_problem
-    from collocate.solve import solve
-    from collocate.transcription import GRAVITY
 
     model_path, prep = comparison_model(name, workdir)
     problem = load_problem(_problem_file(name, workdir), problem_overrides(name, scheme, model_path, affected_side(name)))
@@ -175,13 +175,14 @@ def compare_one(name: str, scheme: str, workdir: Path, threads: int = 2, moco_he
     constant = all(np.ptp(b[:, :2 * n], axis=0).max() < 1e-12 for b in (lo, hi))
     assert constant, "collocate's state bounds vary in time: Moco's cannot"
     a_bounds = [float(lo[:, 2 * n:3 * n].min()), float(hi[:, 2 * n:3 * n].max())]
-    effort = np.asarray(ocp.effort_weight)
+    effort = ocp.goal("effort").parameters(ocp.goal_context)
+    weight_q, weight_u = np.split(ocp.goal("tracking").parameters(ocp.goal_context), 2)
     w_e = float(effort.max())
     cfg = {"osim": str(model_path), "start": setup.start, "end": setup.end, "intervals": setup.intervals,
            "scheme": scheme, "coordinates": list(model.coordinate_names),
            "actuator_names": [a.name for a in model.actuators],
            "reference": {"time": grid, "q": q_ref, "u": u_ref},
-           "weight_q": ocp.weight_q, "weight_u": ocp.weight_u, "effort_weight": w_e,
+           "weight_q": weight_q, "weight_u": weight_u, "effort_weight": w_e,
            "effort_factors": {a.name: float(w / w_e) for a, w in zip(model.actuators, effort) if w != w_e},
            "q_bounds": np.column_stack([lo[0, :n], hi[0, :n]]), "u_bounds": np.column_stack([lo[0, n:2 * n], hi[0, n:2 * n]]),
            "accel_bounds": a_bounds, "tolerance": problem.solver.get("tolerance", options.get("tol", 1e-4)),
@@ -211,11 +212,12 @@ def compare_one(name: str, scheme: str, workdir: Path, threads: int = 2, moco_he
     grf_rms = float(100 * np.sqrt(np.mean([(theirs[s][mesh] - ours[s][0][mesh, 1]) ** 2 for s in ("right", "left")])))
     grf_rms /= body_weight
     # collocate's contact model and cost on Moco's solution: do the two sides compute the same things?
-    moco_motion = analysis.motion_from_states(model, sol.times, mq, mu, problem.affected_side)
+    moco_motion = mechanics.motion_from_states(model, sol.times, mq, mu, problem.affected_side)
     contact_rms = float(100 * np.sqrt(np.mean([(theirs[s][mesh] - moco_motion.feet[s].force[mesh, 1]) ** 2
                                                for s in ("right", "left")])) / body_weight)
     x_moco = (np.hstack([mq, mu, ma, np.clip(me, -1, 1)]) / tr.scale).ravel()
-    tracking_m, effort_m = (float(v) for v in tr.cost_terms(x_moco))
+    terms_m = {k: float(v) for k, v in tr.cost_terms(x=x_moco).items()}
+    tracking_m, effort_m = terms_m["tracking"], terms_m["effort"]
     import casadi as ca
 
     g = np.array(ca.Function("g", [tr.nlp["x"]], [tr.nlp["g"]])(x_moco)).ravel()

@@ -23,7 +23,13 @@ import sys
 import tempfile
 from dataclasses import dataclass
 
+import matplotlib.pyplot as plt
+import mujoco
 import numpy as np
+from PIL import Image, ImageDraw
+
+from .figures import COLOURS, style
+from .mechanics import body_frames, body_points
 
 FRAMES = 48  # frames of one animation (≤ 60)
 PANEL = (240, 270)  # (width, height) px of one view; two views side by side → 480 × 270 px
@@ -139,16 +145,12 @@ def render_mujoco(spec: dict, timeout_s: float = 300.0) -> tuple[list, str]:
 
 
 def _colour_scene(scene, start: int, stop: int, rgba) -> None:
-    import mujoco
-
     for i in range(start, stop):
         if scene.geoms[i].type != mujoco.mjtGeom.mjGEOM_PLANE:
             scene.geoms[i].rgba[:] = rgba
 
 
 def _add_arrow(scene, start, end, rgba) -> None:
-    import mujoco
-
     if scene.ngeom >= scene.maxgeom or not np.all(np.isfinite(start)) or not np.all(np.isfinite(end)):
         return
     geom = scene.geoms[scene.ngeom]
@@ -161,8 +163,6 @@ def _add_arrow(scene, start, end, rgba) -> None:
 
 def _render_view(renderer, mj, datas, spec, k: int, azimuth: float) -> np.ndarray:
     """One view of frame ``k``: post (orange), pre (translucent blue) and both GRF arrows."""
-    import mujoco
-
     camera = mujoco.MjvCamera()
     camera.type = mujoco.mjtCamera.mjCAMERA_FREE
     camera.lookat[:], camera.azimuth, camera.elevation, camera.distance = (
@@ -188,8 +188,6 @@ def _with_extras(xml: str) -> str:
 
 def _render_frames(spec) -> np.ndarray:
     """Child process: every frame, sagittal | frontal, (F, H, 2W, 3) uint8."""
-    import mujoco
-
     mj = mujoco.MjModel.from_xml_string(_with_extras(str(spec["xml"])))
     width, height = (int(v) for v in spec["panel"])
     mj.vis.global_.offwidth, mj.vis.global_.offheight = max(width, 640), max(height, 480)
@@ -225,8 +223,6 @@ def _project(points: np.ndarray, view: str, side: str) -> tuple[np.ndarray, np.n
 
 def _stick_panel(ax, view, side, bodies, links, arrows, centre):
     """One view: both stick figures and their GRF arrows (ground frame, m), centred on ``centre``."""
-    from .figures import COLOURS
-
     for phase in ("pre", "post"):
         h, v = _project(bodies[phase], view, side)
         for child, parent in links:
@@ -247,13 +243,8 @@ def _stick_panel(ax, view, side, bodies, links, arrows, centre):
 
 def render_matplotlib(model, q_pre, q_post, arrows_pre, arrows_post, pelvis, side) -> list:
     """Stick-figure frames (list of (H, W, 3) uint8), sagittal | frontal, with matplotlib (Agg)."""
-    import matplotlib.pyplot as plt
-
-    from . import analysis
-    from .figures import style
-
     links = _links(model)
-    origins = {"pre": analysis._body_frames(model, q_pre)[0], "post": analysis._body_frames(model, q_post)[0]}
+    origins = {"pre": body_frames(model, q_pre)[0], "post": body_frames(model, q_post)[0]}
     frames = []
     width, height = 2 * PANEL[0], PANEL[1]
     with style():
@@ -272,8 +263,6 @@ def render_matplotlib(model, q_pre, q_post, arrows_pre, arrows_post, pelvis, sid
 # ---- the animation ------------------------------------------------------------------------------------------
 def _label(frames: list, times: np.ndarray, renderer: str) -> list:
     """Frames as PIL images with the legend and the time (s) written on them."""
-    from PIL import Image, ImageDraw
-
     out = []
     for frame, t in zip(frames, times):
         image = Image.fromarray(np.ascontiguousarray(frame))
@@ -295,7 +284,7 @@ def to_gif(images: list, frame_ms: int) -> bytes:
 
 
 def animate(model, pre, post, side: str, renderer: str = "auto", frames: int = FRAMES) -> Animation:
-    """Animated GIF of ``pre`` and ``post`` (:class:`~collocate.analysis.Motion`) overlaid, sagittal | frontal,
+    """Animated GIF of ``pre`` and ``post`` (:class:`~collocate.mechanics.Motion`) overlaid, sagittal | frontal,
     with each foot's GRF arrow. ``renderer``: "auto" (MuJoCo, else the matplotlib stick figure), "mujoco"
     (raise RuntimeError when it cannot render) or "matplotlib"."""
     if renderer not in ("auto", "mujoco", "matplotlib"):
@@ -303,8 +292,6 @@ def animate(model, pre, post, side: str, renderer: str = "auto", frames: int = F
     times = frame_times(pre, post, min(int(frames), 60))
     (q_pre, feet_pre), (q_post, feet_post) = _sample(pre, model, times), _sample(post, model, times)
     arrows_pre, arrows_post = grf_arrows(feet_pre), grf_arrows(feet_post)
-    from .analysis import body_points
-
     pelvis = body_points(model, q_post, "pelvis")
     images, used, note = None, "matplotlib", "matplotlib stick figure requested"
     if renderer != "matplotlib":

@@ -13,21 +13,10 @@ from __future__ import annotations
 import mujoco
 import numpy as np
 
+from .schemes import midpoint_states
+
 PELVIS_TRANSLATIONS = ("pelvis_tx", "pelvis_ty", "pelvis_tz")
 PELVIS_ROTATIONS = ("pelvis_tilt", "pelvis_list", "pelvis_rotation")
-
-
-def _hermite_mid(x0, x1, d0, d1, h):
-    """Value at the midpoint of a cubic Hermite segment with end values x and slopes d over length h."""
-    return 0.5 * (x0 + x1) + h / 8.0 * (d0 - d1)
-
-
-def midpoint_states(times, q, u, a, e):
-    """States between consecutive collocation points (times, q, u, a, e) by the scheme's interpolants."""
-    h = np.diff(times)[:, None]
-    qm = _hermite_mid(q[:-1], q[1:], u[:-1], u[1:], h)
-    um = _hermite_mid(u[:-1], u[1:], a[:-1], a[1:], h)
-    return 0.5 * (times[:-1] + times[1:]), qm, um, 0.5 * (a[:-1] + a[1:]), 0.5 * (e[:-1] + e[1:])
 
 
 def residuals(model, q, u, a, e, floor_velocity=None) -> np.ndarray:

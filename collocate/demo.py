@@ -29,7 +29,17 @@ from pathlib import Path
 import numpy as np
 import yaml
 
+from . import collocation
+from .bounds import CoordinateBound
+from .conventions import GRAVITY
+from .data import Table, grf_table, write_external_loads, write_storage
+from .goals import CoordinateTracking, Effort, GoalContext, TrackingGroup
+from .ipopt import run_ipopt
+from .mechanics import body_points, motion_from_states
 from .model import Model, load_model
+from .problem_file import load_problem
+from .schemes import TRAPEZOIDAL
+from .transcription import TrackingOCP, transcribe
 
 PACKAGE = Path(__file__).resolve().parent
 NORMATIVE_FILE = PACKAGE / "demo_data" / "normative_gait.yaml"
@@ -112,8 +122,6 @@ def joint_angles(gait: NormativeGait, model: Model, times):
 
 def sphere_centres(model: Model, q) -> np.ndarray:
     """Contact-sphere centres (N, nsphere, 3) m, ground frame, at configurations q (N, n)."""
-    from .analysis import body_points
-
     return np.stack([body_points(model, q, s.body, s.position) for s in model.contact_spheres], axis=1)
 
 
@@ -209,34 +217,24 @@ def _group_of(name: str) -> str:
     return "right_leg" if name.endswith("_r") else "trunk_and_left_leg"
 
 
-def _synthesis_bounds(model: Model, reference):
-    """q_bounds(times): the model's ranges intersected with ± :data:`AROUND_DATA` around the reference."""
-    lo = np.array([c.range[0] if c.range else -np.inf for c in model.coordinates])
-    hi = np.array([c.range[1] if c.range else np.inf for c in model.coordinates])
-    width = np.array([AROUND_DATA[1] if c.kind == "slide" else AROUND_DATA[0] for c in model.coordinates])
-
-    def q_bounds(times):
-        q = reference(times)[0]
-        return np.maximum(lo, q - width), np.minimum(hi, q + width)
-
-    return q_bounds
-
-
-def synthesis_ocp(model: Model, gait: NormativeGait, mesh_s: float = SYNTHESIS_MESH_S):
+def synthesis_ocp(model: Model, gait: NormativeGait, mesh_s: float = SYNTHESIS_MESH_S) -> TrackingOCP:
     """The tracking OCP of the normative motion over right HS − margin … right TO + margin (times from right
-    heel strike, s): Gupta weights, no GRF to track, zero initial excitations."""
-    from .transcription import TrackingOCP
-
+    heel strike, s): Gupta weights (:data:`SYNTHESIS_WEIGHTS`), effort, ± :data:`AROUND_DATA` around the curves,
+    no GRF to track, zero initial excitations."""
     start = -SYNTHESIS_MARGIN_S - SYNTHESIS_LEAD_IN_S
     intervals = int(np.ceil((gait.toe_off_s + 2 * SYNTHESIS_MARGIN_S + SYNTHESIS_LEAD_IN_S) / mesh_s - 1e-9))
     end = start + intervals * mesh_s  # whole mesh intervals: the IK sampling equals the mesh interval
     reference = normative_motion(gait, model)
-    w = np.array([SYNTHESIS_WEIGHTS[_group_of(c)] for c in model.coordinate_names])
+    groups = tuple(TrackingGroup(name, tuple(c for c in model.coordinate_names if _group_of(c) == name), weight,
+                                 VELOCITY_FACTOR) for name, weight in SYNTHESIS_WEIGHTS.items())
+    bounds = tuple(CoordinateBound(c.name, -w, w, relative=True) for c in model.coordinates
+                   for w in [AROUND_DATA[1] if c.kind == "slide" else AROUND_DATA[0]])
     na = len(model.actuators)
-    return TrackingOCP(model=model, start=start, end=end, intervals=intervals,
-                       scheme="trapezoidal", reference=reference, weight_q=w, weight_u=VELOCITY_FACTOR * w,
-                       effort_weight=np.full(na, EFFORT_WEIGHT), q_bounds=_synthesis_bounds(model, reference),
-                       guess_excitation=lambda times: np.zeros((len(times), na)), mass_kg=model.total_mass)
+    return TrackingOCP(model=model, start=start, end=end, intervals=intervals, scheme=TRAPEZOIDAL, reference=reference,
+                       goals=(CoordinateTracking(groups), Effort(EFFORT_WEIGHT)),
+                       goal_context=GoalContext(model, reference, model.total_mass * GRAVITY),
+                       guess_excitation=lambda times: np.zeros((len(times), na)), mass_kg=model.total_mass,
+                       bounds=bounds)
 
 
 @dataclass
@@ -257,10 +255,6 @@ class Synthesis:
 
 def synthesize(model: Model, gait: NormativeGait, mesh_s: float = SYNTHESIS_MESH_S, verbose: bool = False) -> Synthesis:
     """Solve the synthesis OCP; its states and contact forces are the synthetic participant's data."""
-    from .analysis import motion_from_states
-    from .solve import run_ipopt
-    from .transcription import transcribe
-
     t0 = time.perf_counter()
     ocp = synthesis_ocp(model, gait, mesh_s)
     tr = transcribe(ocp)
@@ -279,8 +273,6 @@ def synthesize(model: Model, gait: NormativeGait, mesh_s: float = SYNTHESIS_MESH
 def write_trial(synthesis: Synthesis, model: Model, folder: Path) -> dict:
     """Write the synthetic IK (degrees, OpenSim coordinate names) and GRF (``ground_force_{r,l}_*``) with its
     ExternalLoads XML into ``folder``; returns the file names."""
-    from .data import Table, grf_table, write_external_loads, write_storage
-
     q = synthesis.q.copy()
     hinge = [i for i, c in enumerate(model.coordinates) if c.kind == "hinge"]
     q[:, hinge] = np.degrees(q[:, hinge])
@@ -360,9 +352,6 @@ def build_participant(folder: Path, model: Model, mesh_s: float = SYNTHESIS_MESH
 def run_demo(folder="collocate-demo", transcription: str = "trapezoidal", verbose: bool = False,
              reuse: bool = False) -> DemoResult:
     """The whole demo into ``folder``; ``reuse`` keeps a synthetic participant already there."""
-    from .problem_file import load_problem
-    from .solve import solve
-
     t0 = time.perf_counter()
     folder = Path(folder)
     folder.mkdir(parents=True, exist_ok=True)
@@ -374,7 +363,7 @@ def run_demo(folder="collocate-demo", transcription: str = "trapezoidal", verbos
         record = build_participant(folder, model, verbose=verbose)
     t1 = time.perf_counter()
     problem = load_problem(write_problem(model, folder, transcription))
-    solution = solve(problem, folder / "kam", verbose=verbose)
+    solution = collocation.build(problem, verbose=verbose).solve(folder / "kam", verbose=verbose)
     seconds = {"synthesis": 0.0 if record.get("reused") else t1 - t0, "kam_build": solution.build_seconds,
                "kam_solve": solution.solve_seconds, "total": time.perf_counter() - t0}
     result = DemoResult(folder, record, solution, seconds)

@@ -23,6 +23,7 @@ import numpy as np
 
 from . import dynamics
 from .contact import ContactSphere, sphere_contact
+from .conventions import FOOT_BODY, SIDES
 from .couplings import SPLINE_PREFIX, Coupling, PiecewiseCubic
 from .errors import ModelError
 from .spatial import clean, quat_to_mat
@@ -225,21 +226,31 @@ class Model:
         ``v_floor`` (3,): velocity of the floor surface (m/s, ground frame; a treadmill belt, else zeros).
         """
         q, qd, qdd, v_floor = self._symbols_with_floor()
-        tau, _ = self._residual_and_foot_forces(q, qd, qdd, v_floor)
+        tau = self._point_dynamics(q, qd, qdd, v_floor)[0]
         return ca.Function("dynamics_residual", [q, qd, qdd, v_floor], [tau], ["q", "qd", "qdd", "v_floor"],
                            ["tau"])
 
     @functools.cached_property
-    def residual_and_foot_forces_function(self) -> ca.Function:
-        """As :attr:`dynamics_residual_function`, plus each foot's total contact force (3 x nfeet, N, ground frame),
-        feet in the order of :attr:`feet`; the sphere centres are an input ``spheres`` (3 x nsphere, m, body frames;
-        :attr:`sphere_positions` for the model's own), so that one function serves every calibration of them."""
+    def point_dynamics_function(self) -> ca.Function:
+        """Everything a collocation point needs from one forward pass, at (q, q̇, q̈, v_floor, spheres):
+        ``tau`` as :attr:`dynamics_residual_function`; per foot (columns in the order of :attr:`feet`, ground
+        frame) the total contact force ``foot_force`` (3 x nfeet, N), its moment about the ground origin
+        ``foot_moment`` (3 x nfeet, N·m), and the foot body's origin ``foot_origin`` (3 x nfeet, m) and rotation
+        ``foot_rotation`` (9 x nfeet, ground←body, row-major). ``spheres``: the sphere centres (3 x nsphere, m, body
+        frames; :attr:`sphere_positions` for the model's own), so that one function serves every calibration."""
         q, qd, qdd, v_floor = self._symbols_with_floor()
         spheres = ca.SX.sym("spheres", 3, len(self.contact_spheres))
-        tau, feet = self._residual_and_foot_forces(q, qd, qdd, v_floor, spheres)
-        tau, feet = ca.cse([tau, feet])  # shared subexpressions (coupling splines, contact) once: ~20 % fewer
-        return ca.Function("residual_and_foot_forces", [q, qd, qdd, v_floor, spheres], [tau, feet],
-                           ["q", "qd", "qdd", "v_floor", "spheres"], ["tau", "foot_force"])
+        outputs = ca.cse(list(self._point_dynamics(q, qd, qdd, v_floor, spheres)))  # shared subexpressions once
+        return ca.Function("point_dynamics", [q, qd, qdd, v_floor, spheres], outputs,
+                           ["q", "qd", "qdd", "v_floor", "spheres"],
+                           ["tau", "foot_force", "foot_moment", "foot_origin", "foot_rotation"])
+
+    def foot_body(self, side: str) -> str:
+        """The body that carries ``side``'s ground reaction: ``calcn_<s>`` when the model has it, else the body of
+        that foot's first contact sphere."""
+        if FOOT_BODY[side] in self.body_names:
+            return FOOT_BODY[side]
+        return next(s.body for s, foot in zip(self.contact_spheres, self.sphere_feet) if foot == side)
 
     @property
     def sphere_positions(self) -> np.ndarray:
@@ -252,7 +263,7 @@ class Model:
     @property
     def feet(self) -> tuple[str, ...]:
         """The feet with contact spheres, 'right' then 'left'."""
-        return tuple(side for side in ("right", "left") if side in self.sphere_feet)
+        return tuple(side for side in SIDES if side in self.sphere_feet)
 
     @property
     def sphere_feet(self) -> tuple[str | None, ...]:
@@ -260,7 +271,7 @@ class Model:
         return tuple("right" if s.body.endswith("_r") else "left" if s.body.endswith("_l") else None
                      for s in self.contact_spheres)
 
-    def _residual_and_foot_forces(self, q, qd, qdd, v_floor, spheres=None):
+    def _point_dynamics(self, q, qd, qdd, v_floor, spheres=None):
         qpos, qvel, qacc = self.expand(q, qd, qdd)
         tp = dynamics.forward_pass(self._mj, qpos, qvel, qacc)
         loads = self.contact_loads(tp, v_floor, spheres)
@@ -270,11 +281,19 @@ class Model:
             n, f = external.get(b, (0, 0))
             external[b] = (n + ca.cross(point, force), f + force)
         tau = self.project(q, dynamics.inverse_dynamics(self._mj, qpos, qvel, qacc, external))
-        feet = []
+        R_g = ca.DM(self.ground_rotation).T
+        forces, moments, origins, rotations = [], [], [], []
         for side in self.feet:
-            total = sum((f for foot, (f, _) in zip(self.sphere_feet, loads) if foot == side), ca.SX.zeros(3))
-            feet.append(self.rotate_to_ground(total))
-        return tau, ca.horzcat(*feet) if feet else ca.SX(3, 0)
+            mine = [(f, p) for foot, (f, p) in zip(self.sphere_feet, loads) if foot == side]
+            forces.append(self.rotate_to_ground(sum((f for f, _ in mine), ca.SX.zeros(3))))
+            moments.append(sum((ca.cross(self.to_ground(p), self.rotate_to_ground(f)) for f, p in mine),
+                               ca.SX.zeros(3)))
+            b = self.body_id(self.foot_body(side))
+            origins.append(self.to_ground(tp.p[b]))
+            rotations.append(ca.reshape(ca.mtimes(R_g, tp.R[b]).T, 9, 1))
+        empty = ca.SX(3, 0)
+        return (tau, *(ca.horzcat(*x) if x else empty for x in (forces, moments, origins)),
+                ca.horzcat(*rotations) if rotations else ca.SX(9, 0))
 
     @functools.cached_property
     def expansion_function(self) -> ca.Function:

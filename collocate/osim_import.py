@@ -15,6 +15,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Iterable
 
+import mujoco
 import numpy as np
 
 from .errors import ModelError
@@ -313,8 +314,6 @@ def _fmt(values) -> str:
 
 
 def _compile_check(mjcf: str, doc: OsimXml) -> None:
-    import mujoco
-
     try:
         mujoco.MjModel.from_xml_string(mjcf)
     except ValueError as exc:

@@ -12,41 +12,10 @@ import json
 import os
 from dataclasses import asdict, dataclass, field
 
-TRANSCRIPTIONS = ("trapezoidal", "hermite-simpson")
-SIDES = ("right", "left")
-
-
-@dataclass(frozen=True)
-class TrackingGroup:
-    """Track the data of ``coordinates``: ``weight·(q_exp − q)²`` and ``weight·velocity_factor·(q̇_exp − q̇)²``."""
-
-    name: str
-    coordinates: tuple[str, ...]
-    weight: float
-    velocity_factor: float = 0.2
-
-
-@dataclass(frozen=True)
-class EffortGoal:
-    """``weight·factor_a·e_a²`` for every actuator a (excitation e, dimensionless).
-
-    ``factors`` maps actuator name → a number or the string ``"kfm_rule"``: ``(100 N·m / peak KFM)²`` with the
-    peak external knee flexion moment (N·m) of the experimental trial (paper 004).
-    """
-
-    weight: float = 10.0
-    factors: dict = field(default_factory=dict)
-
-
-@dataclass(frozen=True)
-class Bound:
-    """Bounds on a coordinate over the window: absolute (``relative=False``: lower ≤ q ≤ upper) or relative to
-    the data (``lower ≤ q − q_exp(t) ≤ upper``); in rad for hinges, m for slides."""
-
-    coordinate: str
-    lower: float
-    upper: float
-    relative: bool = False
+from .bounds import CoordinateBound, KneeFlexionMomentCeiling, PathBound
+from .conventions import other_side
+from .data.processing import FilterSpec
+from .goals import Goal
 
 
 @dataclass(frozen=True)
@@ -72,32 +41,25 @@ class Problem:
     ik: str
     grf: str
     mapping: dict  # channel -> "right" | "left"
-    filter_cutoff_hz: float | None = 6.0  # None: no filtering
-    filter_order: int = 4
+    filter: FilterSpec = FilterSpec()  # of the IK coordinates before they are tracked and differentiated
     event_threshold_n: float = 20.0
     belt_velocity: tuple | str | None = None  # walking-surface velocity (m/s, ground frame); "auto"; None = at rest
     window: Window = Window()
     mesh_interval_s: float = 0.01
     transcription: str = "trapezoidal"
-    tracking: tuple[TrackingGroup, ...] = ()
-    effort: EffortGoal = EffortGoal()
-    grf_tracking_weight: float = 0.0  # weight of Σ_feet |F_sim − F_meas|² / BW² (not in paper 004; 0 = off)
+    goals: tuple[Goal, ...] = ()  # the cost terms (collocate.goals), summed in this order
     # contact_calibration: fit the spheres' body-frame positions to the trial (not in paper 004; see
     # collocate.contact_calibration); largest moves (m) along/across the foot and normal to the sole
     calibrate_contact: bool = False
     calibration_max_offset_m: tuple[float, float] = (0.03, 0.04)  # (horizontal, vertical)
     calibration_regularization: float = 3e-4  # λ per (offset / 1 cm)², pulling each sphere to its generic place
-    bounds: tuple[Bound, ...] = ()
-    default_bound_around_data: float | None = None  # ± (rad / m) around the data for unbounded coordinates
+    bounds: tuple[PathBound, ...] = ()  # CoordinateBound and KneeFlexionMomentCeiling objects (collocate.bounds)
     zero_initial_excitations: tuple[str, ...] = ()  # actuators whose initial-guess excitation is 0
     initial_states: str = "data"  # "data": q from IK, q̇ from a smooth fit
     initial_excitations: str = "inverse_dynamics"  # "inverse_dynamics": ID torque / optimal force; or "zero"
     # ± (rad for hinges, m for slides) around the data for coordinates without a relative bound of their own;
     # problem_file.resolve() turns it into explicit relative entries of ``bounds``
     around_data_default: tuple[float, float] | None = None
-    # the affected knee's external flexion moment at most this % of the trial's peak in each stance half (not in
-    # paper 004; None = no bound)
-    kfm_max_pct: float | None = None
     resolved: bool = False  # True once coordinate/actuator patterns are expanded against a model
     import_options: dict = field(default_factory=dict)  # for an .osim model: add_knee_dofs, contact, lock
     solver: dict = field(default_factory=dict)  # Ipopt options (tol, max_iter, linear_solver, ...)
@@ -108,7 +70,20 @@ class Problem:
 
     @property
     def unaffected_side(self) -> str:
-        return "left" if self.affected_side == "right" else "right"
+        return other_side(self.affected_side)
+
+    def goal(self, key: str) -> Goal | None:
+        """The goal with YAML key ``key`` (``"tracking"``, ``"effort"``, ...), or None when it is off."""
+        return next((g for g in self.goals if g.key == key), None)
+
+    @property
+    def coordinate_bounds(self) -> tuple[CoordinateBound, ...]:
+        return tuple(b for b in self.bounds if isinstance(b, CoordinateBound))
+
+    @property
+    def kfm_max_pct(self) -> float | None:
+        """``bounds.knee_flexion_moment_max_pct`` (%), None when off."""
+        return next((b.max_pct for b in self.bounds if isinstance(b, KneeFlexionMomentCeiling)), None)
 
 
 PATH_FIELDS = ("model", "ik", "grf")
@@ -129,6 +104,8 @@ def problem_to_dict(problem: Problem) -> dict:
     ``problem_file`` = the file's name, no ``locations``."""
     data = asdict(problem)
     data.pop("locations")
+    data["goals"] = {g.key: asdict(g) for g in problem.goals}
+    data["bounds"] = [{"kind": type(b).__name__, **asdict(b)} for b in problem.bounds]
     source = data.pop("source")
     base = os.path.dirname(source) if source else None
     for key in PATH_FIELDS:

@@ -22,10 +22,16 @@ import numpy as np
 import yaml
 from jsonschema import Draft202012Validator
 
+from .bounds import CoordinateBound, KneeFlexionMomentCeiling
+from .conventions import SIDE_SUFFIX
 from .data import load_trial, parse_mapping
+from .data.processing import FilterSpec
 from .errors import DataError, ProblemError, display_path
-from .problem import Bound, EffortGoal, Problem, TrackingGroup, Window
-from .problem_schema import PLACEHOLDERS, SCHEMA, SIDE_SUFFIXES, SOLVER_KEYS
+from .goals import goals_from_spec
+from .model import Model, load_model
+from .osim_import import import_osim
+from .problem import Problem, Window
+from .problem_schema import PLACEHOLDERS, SCHEMA, SOLVER_KEYS
 
 MODEL_SUFFIXES = (".xml", ".osim")
 _VALIDATOR = Draft202012Validator(SCHEMA)
@@ -36,7 +42,7 @@ _PLACEHOLDER = re.compile(r"\{[^{}]*\}")
 def coordinate_groups(side: str) -> dict[str, tuple[str, ...]]:
     """Group shorthands → glob patterns; ``side`` is ``r`` or ``l`` (the leg groups exist for both sides)."""
     groups = {"pelvis": ("pelvis_*",), "trunk": ("lumbar_*",)}
-    for s in SIDE_SUFFIXES.values():
+    for s in SIDE_SUFFIX.values():
         groups[f"leg_{s}"] = tuple(f"{j}_*_{s}" for j in ("hip", "knee", "ankle", "subtalar"))
     return groups
 
@@ -348,16 +354,6 @@ class _Builder:
             raise self.error("window.end_s", f"end_s {raw['end_s']:g} s must be after start_s {raw['start_s']:g} s")
         return Window(start=float(raw["start_s"]), end=float(raw["end_s"]))
 
-    def tracking(self, groups: list) -> tuple[TrackingGroup, ...]:
-        return tuple(TrackingGroup(name=g.get("name", f"group_{i}"), weight=float(g["weight"]),
-                                   coordinates=self.patterns(f"goals.tracking[{i}].coordinates", g["coordinates"]),
-                                   velocity_factor=float(g["velocity_factor"])) for i, g in enumerate(groups))
-
-    def effort(self, spec: dict) -> EffortGoal:
-        factors = {self.placeholders(f"goals.effort.factors.{k}", k): (v if v == "kfm_rule" else float(v))
-                   for k, v in spec["factors"].items()}
-        return EffortGoal(weight=float(spec["weight"]), factors=factors)
-
     def bound_value(self, field: str, spec: dict, side: str) -> float:
         given = [k for k in (side, f"{side}_deg") if k in spec]
         if len(given) != 1:
@@ -367,7 +363,7 @@ class _Builder:
         value = float(spec[given[0]])
         return math.radians(value) if given[0].endswith("_deg") else value
 
-    def bounds(self, spec: dict) -> tuple[Bound, ...]:
+    def bounds(self, spec: dict) -> tuple:
         found = []
         for kind in ("absolute", "relative_to_data"):
             for pattern, b in spec[kind].items():
@@ -375,7 +371,10 @@ class _Builder:
                 lower, upper = (self.bound_value(field, b, side) for side in ("lower", "upper"))
                 if lower >= upper:
                     raise self.error(field, f"lower bound {lower:g} must be below upper bound {upper:g} (rad or m)")
-                found.append(Bound(self.placeholders(field, pattern), lower, upper, relative=kind != "absolute"))
+                found.append(CoordinateBound(self.placeholders(field, pattern), lower, upper,
+                                             relative=kind != "absolute"))
+        if spec["knee_flexion_moment_max_pct"] is not None:
+            found.append(KneeFlexionMomentCeiling(float(spec["knee_flexion_moment_max_pct"])))
         return tuple(found)
 
     def solver(self, spec: dict) -> dict:
@@ -388,20 +387,20 @@ class _Builder:
 
     def build(self, raw: dict) -> Problem:
         data = fill_defaults(SCHEMA, copy.deepcopy(raw))
-        part, trial, goals = data["participant"], data["trial"], data["goals"]
+        part, trial = data["participant"], data["trial"]
         model, import_options = self.model(data["model"])
         around = data["bounds"].get("around_data_default")
         return Problem(
             model=model, import_options=import_options, mass_kg=float(part["mass_kg"]),
             height_m=float(part["height_m"]), affected_side=part["affected_side"],
             ik=self.path(trial["ik"], "trial.ik"), grf=self.path(trial["grf"], "trial.grf"),
-            mapping=self.mapping(trial.get("mapping")), filter_cutoff_hz=_float_or_none(trial["filter"]["cutoff_hz"]),
-            filter_order=trial["filter"]["order"], event_threshold_n=float(trial["event_threshold_n"]),
+            mapping=self.mapping(trial.get("mapping")),
+            filter=FilterSpec(_float_or_none(trial["filter"]["cutoff_hz"]), int(trial["filter"]["order"])),
+            event_threshold_n=float(trial["event_threshold_n"]),
             belt_velocity=_belt(trial.get("belt_velocity_m_s")),
             window=self.window(raw.get("window", {}), data["window"]),
             mesh_interval_s=float(data["mesh"]["interval_s"]), transcription=data["transcription"],
-            tracking=self.tracking(goals["tracking"]), effort=self.effort(goals["effort"]),
-            grf_tracking_weight=float(goals["grf_tracking"]["weight"]),
+            goals=goals_from_spec(data["goals"], self),
             calibrate_contact=bool(data["contact_calibration"]["enabled"]),
             calibration_max_offset_m=(float(data["contact_calibration"]["max_horizontal_offset_m"]),
                                       float(data["contact_calibration"]["max_vertical_offset_m"])),
@@ -409,7 +408,6 @@ class _Builder:
             bounds=self.bounds(data["bounds"]),
             around_data_default=None if around is None else (math.radians(around["rotations_deg"]),
                                                              float(around["translations_m"])),
-            kfm_max_pct=_float_or_none(data["bounds"]["knee_flexion_moment_max_pct"]),
             initial_states=data["initial_guess"]["states"], initial_excitations=data["initial_guess"]["excitations"],
             zero_initial_excitations=self.patterns("initial_guess.zero_excitations",
                                                    data["initial_guess"]["zero_excitations"]),
@@ -442,8 +440,11 @@ class _Names:
 
     def __init__(self, problem: Problem, kind: str, names, groups: dict):
         self.problem, self.kind, self.names, self.groups = problem, kind, list(names), groups
-        self.sides = {"{affected}": SIDE_SUFFIXES[problem.affected_side],
-                      "{unaffected}": SIDE_SUFFIXES[problem.unaffected_side]}
+        self.sides = {"{affected}": SIDE_SUFFIX[problem.affected_side],
+                      "{unaffected}": SIDE_SUFFIX[problem.unaffected_side]}
+
+    def error(self, field: str, message: str) -> ProblemError:
+        return problem_error(self.problem, field, message)
 
     def expand(self, pattern: str, field: str) -> list[str]:
         text = _PLACEHOLDER.sub(lambda m: self.sides.get(m.group(0), m.group(0)), pattern)
@@ -474,22 +475,11 @@ class _Names:
         return out
 
 
-def _check_disjoint(problem: Problem, groups) -> None:
-    owner = {}
-    for i, group in enumerate(groups):
-        for name in group.coordinates:
-            if name in owner:
-                raise problem_error(problem, f"goals.tracking[{i}].coordinates",
-                                    f"coordinate {name} is in tracking groups {owner[name]!r} and {group.name!r}; "
-                                    "groups must not overlap")
-            owner[name] = group.name
-
-
 def _fmt_bound(value: float, kind: str) -> str:
     return f"{value:.4g} m" if kind == "slide" else f"{value:.4g} rad ({math.degrees(value):.1f}°)"
 
 
-def _check_bound(problem: Problem, coordinate, bound: Bound, field: str) -> None:
+def _check_bound(problem: Problem, coordinate, bound: CoordinateBound, field: str) -> None:
     if coordinate.kind == "slide" and any(f"{field}.{s}_deg" in problem.locations for s in ("lower", "upper")):
         raise problem_error(problem, field, f"{coordinate.name} is a slide: give lower/upper in m, not in degrees")
     if bound.relative or coordinate.range is None:
@@ -502,9 +492,12 @@ def _check_bound(problem: Problem, coordinate, bound: Bound, field: str) -> None
                             f"in {display_path(problem.model)}")
 
 
-def _resolve_bounds(problem: Problem, names: _Names, coordinates: dict) -> tuple[Bound, ...]:
+def _resolve_bounds(problem: Problem, names: _Names, coordinates: dict) -> tuple:
     out, seen = [], set()
     for bound in problem.bounds:
+        if not isinstance(bound, CoordinateBound):
+            out.append(bound)
+            continue
         field = f"bounds.{'relative_to_data' if bound.relative else 'absolute'}.{bound.coordinate}"
         for name in names.expand(bound.coordinate, field):
             if (name, bound.relative) in seen:
@@ -518,7 +511,7 @@ def _resolve_bounds(problem: Problem, names: _Names, coordinates: dict) -> tuple
         for name, c in coordinates.items():
             if (name, True) not in seen:
                 half = translation if c.kind == "slide" else rotation
-                out.append(Bound(name, -half, half, relative=True))
+                out.append(CoordinateBound(name, -half, half, relative=True))
     return tuple(out)
 
 
@@ -527,18 +520,22 @@ def resolve(problem: Problem, model) -> Problem:
     them (unknown names, patterns matching nothing, overlapping tracking groups, absolute bounds outside the
     coordinate's range) and turn ``around_data_default`` into explicit relative bounds."""
     coordinates = {c.name: c for c in model.coordinates}
-    coords = _Names(problem, "coordinate", coordinates, coordinate_groups(SIDE_SUFFIXES[problem.affected_side]))
+    coords = _Names(problem, "coordinate", coordinates, coordinate_groups(SIDE_SUFFIX[problem.affected_side]))
     actuators = _Names(problem, "actuator", [a.name for a in model.actuators], {})
-    tracking = tuple(replace(g, coordinates=coords.expand_all(g.coordinates, f"goals.tracking[{i}].coordinates"))
-                     for i, g in enumerate(problem.tracking))
-    _check_disjoint(problem, tracking)
-    effort = replace(problem.effort, factors=actuators.expand_map(problem.effort.factors, "goals.effort.factors"))
+    goals = tuple(g.resolve(coords, actuators) for g in problem.goals)
     zero = actuators.expand_all(problem.zero_initial_excitations, "initial_guess.zero_excitations")
-    return replace(problem, tracking=tracking, effort=effort, bounds=_resolve_bounds(problem, coords, coordinates),
+    return replace(problem, goals=goals, bounds=_resolve_bounds(problem, coords, coordinates),
                    zero_initial_excitations=zero, resolved=True)
 
 
 # --- stage 3: check against the trial ---------------------------------------------------------------------------
+
+def load_problem_model(problem: Problem) -> Model:
+    """The problem's model: an MJCF, or an .osim imported with the problem's import options."""
+    if str(problem.model).lower().endswith(".osim"):
+        return load_model(import_osim(problem.model, **problem.import_options).mjcf)
+    return load_model(problem.model)
+
 
 def load_problem_trial(problem: Problem):
     """The :class:`~collocate.data.Trial` of ``problem`` (IK, GRF, mapping, mass, height, event threshold)."""

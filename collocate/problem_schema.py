@@ -8,11 +8,10 @@ suffix are in model units (rad for hinges, m for slides). See ``docs/problem-fil
 
 from __future__ import annotations
 
-SIDE_SUFFIXES = {"right": "r", "left": "l"}
+from .goals import goals_schema
+
 PLACEHOLDERS = ("{affected}", "{unaffected}")
 
-_PATTERN_DOC = ("a coordinate name, a glob pattern (*, ?, [...]) or a group (pelvis, trunk, leg_r, leg_l); "
-                "{affected} and {unaffected} become the OpenSim side suffix r or l")
 _ACTUATOR_DOC = ("an actuator name or glob pattern (*, ?, [...]); {affected} and {unaffected} become the "
                  "OpenSim side suffix r or l")
 
@@ -34,10 +33,6 @@ def _str(description: str, **extra) -> dict:
     return {"type": "string", "description": description, **extra}
 
 
-def _patterns(description: str, item_doc: str = _PATTERN_DOC) -> dict:
-    return {"type": "array", "description": description, "minItems": 1, "items": _str(item_doc, minLength=1)}
-
-
 _MODEL_MAP = _obj("the model with options for importing an OpenSim .osim file", {
     "path": _str("MJCF (.xml) or OpenSim (.osim) file, relative to the problem file"),
     "add_knee_dofs": {"type": "boolean", "description": ".osim only: add knee_adduction/knee_rotation hinges at "
@@ -54,15 +49,6 @@ _BOUND = _obj("bounds of one coordinate pattern: give lower or lower_deg, and up
     "lower_deg": _num("lower bound in degrees (hinges only)"),
     "upper_deg": _num("upper bound in degrees (hinges only)"),
 })
-
-_TRACKING_GROUP = _obj("track the data of some coordinates: weight·(q_exp − q)² + weight·velocity_factor·(q̇_exp − q̇)²", {
-    "name": _str("group name used in reports (default group_<index>)"),
-    "coordinates": _patterns("the tracked coordinates; groups must not overlap"),
-    "weight": _num("weight of the squared coordinate error (rad² or m², integrated over the window in s)",
-                   minimum=0),
-    "velocity_factor": _num("velocity weight = weight × velocity_factor (paper 004: 1/5)", minimum=0,
-                            default=0.2),
-}, required=["coordinates", "weight"])
 
 SCHEMA: dict = {
     "$schema": "https://json-schema.org/draft/2020-12/schema",
@@ -122,24 +108,7 @@ SCHEMA: dict = {
         }, default={}),
         "transcription": {"enum": ["trapezoidal", "hermite-simpson"], "default": "trapezoidal",
                           "description": "collocation scheme"},
-        "goals": _obj("the cost terms, integrated over the window", {
-            "tracking": {"type": "array", "items": _TRACKING_GROUP, "default": [],
-                         "description": "coordinate-tracking groups"},
-            "effort": _obj("weight·factor_a·e_a² for every actuator a (excitation e in [−1, 1])", {
-                "weight": _num("effort weight for every actuator", minimum=0, default=10.0),
-                "factors": {"type": "object", "default": {},
-                            "description": "actuator pattern → factor multiplying the weight (default 1); "
-                                           "\"kfm_rule\" = (100 N·m / peak external knee flexion moment in N·m)²",
-                            "propertyNames": {"minLength": 1},
-                            "additionalProperties": {"anyOf": [_num("factor", minimum=0),
-                                                               {"const": "kfm_rule", "description":
-                                                                "(100 N·m / peak KFM in N·m)², paper 004"}]}},
-            }, default={}),
-            "grf_tracking": _obj("weight·Σ_feet |F_sim − F_measured|² / (body weight)²: track each foot's measured "
-                                 "ground reaction force (N, ground frame); not part of paper 004 (default off)", {
-                "weight": _num("GRF-tracking weight (0 = off)", minimum=0, default=0.0),
-            }, default={}),
-        }, default={}),
+        "goals": goals_schema(),
         "contact_calibration": _obj("participant-specific contact: before the solve, move each contact sphere "
                                     "(body frame) so that the contact model's vertical force under the trial's IK "
                                     "matches the measured one over the window (not part of paper 004, which names "

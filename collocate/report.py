@@ -21,7 +21,9 @@ from pathlib import Path
 
 import numpy as np
 
-from . import analysis, figures
+from . import analysis, figures, mechanics
+from .animation import animate
+from .conventions import SIDES
 from .data import FootReaction, read_storage
 from .errors import DataError
 from .model import load_model
@@ -53,8 +55,8 @@ class Result:
     summary: dict
     problem: dict
     model: object
-    pre: analysis.Motion
-    post: analysis.Motion
+    pre: mechanics.Motion
+    post: mechanics.Motion
     moments: object
     ipopt_log: str
 
@@ -74,15 +76,15 @@ def _need(folder: Path, name: str) -> Path:
     return path
 
 
-def motion_from_files(model, states_path: Path, grf_path: Path, side: str, belt=None) -> analysis.Motion:
-    """A :class:`~collocate.analysis.Motion` from a states file (``<coordinate>``, ``<coordinate>_speed``, rad/m)
+def motion_from_files(model, states_path: Path, grf_path: Path, side: str, belt=None) -> mechanics.Motion:
+    """A :class:`~collocate.mechanics.Motion` from a states file (``<coordinate>``, ``<coordinate>_speed``, rad/m)
     and a ``ground_force_{r,l}_*`` GRF file (CoP written as 0 while unloaded is read back as nan)."""
     states, grf = read_storage(states_path), read_storage(grf_path)
     names = list(model.coordinate_names)
     q = states.data[:, [states.labels.index(c) for c in names]]
     qdot = states.data[:, [states.labels.index(f"{c}_speed") for c in names]]
     feet = {}
-    for foot in analysis.FEET:
+    for foot in SIDES:
         s = foot[0]
         cols = [f"ground_force_{s}_v{a}" for a in "xyz"] + [f"ground_force_{s}_p{a}" for a in "xyz"] + \
                [f"ground_torque_{s}_{a}" for a in "xyz"]
@@ -91,7 +93,7 @@ def motion_from_files(model, states_path: Path, grf_path: Path, side: str, belt=
             force, cop, moment = data[:, :3], data[:, 3:6].copy(), data[:, 6:]
             cop[np.abs(force[:, 1]) < 1e-9] = np.nan
             feet[foot] = FootReaction(foot, grf.time, force, cop, moment)
-    return analysis.Motion(states.time, tuple(names), q, feet, side, qdot,
+    return mechanics.Motion(states.time, tuple(names), q, feet, side, qdot,
                            belt_velocity=None if belt is None else np.asarray(belt, float))
 
 
@@ -255,7 +257,6 @@ def figure_images(results) -> list:
 
 
 def animation_html(result: Result, renderer: str) -> str:
-    from .animation import animate
 
     anim = animate(result.model, result.pre, result.post, result.pre.side, renderer=renderer)
     alt = f"{result.name}: pre (trial) vs post (simulation), sagittal and frontal views"

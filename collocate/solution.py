@@ -10,7 +10,9 @@ affected leg, pre = inverse dynamics of the trial, post = simulation), ``summary
 from __future__ import annotations
 
 import json
+import math
 import platform
+import shutil
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -18,10 +20,14 @@ import casadi as ca
 import mujoco
 import numpy as np
 
-from . import __version__, analysis
+from . import __version__, analysis, mechanics
+from .consistency import consistency_check
+from .conventions import GRAVITY
 from .data import Table, grf_table, write_external_loads, write_storage
-from .solve import knee_moments_of_trial
-from .transcription import GRAVITY
+from .errors import CollocateError
+from .goals import COP_MIN_LOAD_N
+from .problem import problem_hash, problem_to_dict
+from .reference import trial_knee_moments, trial_motion
 
 MESH_LABEL = "mesh"
 
@@ -58,14 +64,14 @@ class Solution:
     @classmethod
     def from_result(cls, setup, tr, result, build_seconds, peak_memory_mb, profile=None):
         values = tr.unpack(result.x)
-        tracking, effort = (float(v) for v in tr.cost_terms(result.x))
+        terms = {name: float(v) for name, v in tr.cost_terms(x=result.x).items()}  # per goal
         g = np.array(ca.Function("g", [tr.nlp["x"]], [tr.nlp["g"]])(result.x)).ravel()
         worst = np.argsort(-np.abs(g))[:10]
         violated = [{"constraint": tr.constraint_names[i], "value": float(g[i])} for i in worst
                     if abs(g[i]) > 1e-4] if not result.success else []
         return cls(setup, tr, tr.times, values["q"], values["u"], values["a"], values["e"], result.status,
                    result.success, result.iterations, result.objective,
-                   {"tracking": tracking, "effort": effort}, build_seconds, result.solve_seconds, peak_memory_mb,
+                   terms, build_seconds, result.solve_seconds, peak_memory_mb,
                    violated, profile or {})
 
     @property
@@ -75,8 +81,7 @@ class Solution:
     @property
     def mesh(self) -> np.ndarray:
         """Indices of the mesh points among the collocation points."""
-        step = 2 if self.transcription.ocp.scheme == "hermite-simpson" else 1
-        return np.arange(0, self.times.size, step)
+        return self.transcription.ocp.scheme.mesh_indices(self.times.size)
 
     @property
     def floor_velocity(self) -> np.ndarray:
@@ -85,7 +90,7 @@ class Solution:
 
     def motion(self):
         """The solution as an :class:`~collocate.analysis.Motion` with the contact model's ground reactions."""
-        return self._once("motion", lambda: analysis.motion_from_states(
+        return self._once("motion", lambda: mechanics.motion_from_states(
             self.model, self.times, self.q, self.u, self.setup.problem.affected_side, self.a, self.floor_velocity))
 
     def foot_reactions(self) -> dict:
@@ -110,8 +115,9 @@ class Solution:
 
     def _knee_moments(self) -> dict:
         side = self.setup.problem.affected_side
-        pre = knee_moments_of_trial(self.model, self.setup.trial, self.times, self.setup.problem)
-        post = analysis.knee_moments_of(self.model, self.generalized_forces(), self.motion(), side)
+        problem = self.setup.problem
+        pre = trial_knee_moments(self.model, self.setup.trial, self.times, problem.filter, side)
+        post = mechanics.knee_moments_of(self.model, self.generalized_forces(), self.motion(), side)
         return {"kam_pre": pre["kam"], "kam_post": post["kam"], "kfm_pre": pre["kfm"], "kfm_post": post["kfm"]}
 
     def peak_summary(self) -> dict:
@@ -124,8 +130,8 @@ class Solution:
         hs, to = pre_curves["stance"]
         out = {}
         for name in ("kam", "kfm"):
-            pre = list(analysis.peaks(pre_curves["time"], pre_curves[name], hs, to))
-            post = list(analysis.peaks(self.times, moments[f"{name}_post"], hs, to))
+            pre = list(mechanics.peaks(pre_curves["time"], pre_curves[name], hs, to))
+            post = list(mechanics.peaks(self.times, moments[f"{name}_post"], hs, to))
             change = [100.0 * (b - a) / abs(a) if a else float("nan") for a, b in zip(pre, post)]
             out[f"{name}_peaks_nm"] = {"pre": pre, "post": post, "change_pct": change}
         return out
@@ -171,13 +177,10 @@ def paper_outcome(peaks: dict) -> dict:
     return {"kam_peaks_lower": lower, "kfm_peaks_within_5_pct": within, "met": all(lower + within)}
 
 
-COP_MIN_LOAD_N = 100.0  # N: CoP distances are compared where both the simulated and the measured load exceed it
-
-
 def grf_fit(simulated, measured, body_weight_n: float) -> dict:
     """RMS differences of one foot's ground reaction, simulated vs measured (:class:`FootReaction` s on the same
     times, OpenSim ground frame, Y up): vertical and horizontal force (% body weight), CoP horizontal distance (mm;
-    points where both loads exceed :data:`COP_MIN_LOAD_N`, nan if none)."""
+    points where both loads exceed :data:`~collocate.goals.COP_MIN_LOAD_N`, nan if none)."""
     difference = simulated.force - measured.force
     loaded = (simulated.force[:, 1] > COP_MIN_LOAD_N) & (measured.force[:, 1] > COP_MIN_LOAD_N)
     cop = (simulated.cop - measured.cop)[loaded][:, [0, 2]]
@@ -193,8 +196,6 @@ def _table(times, labels, columns) -> Table:
 
 def write_outputs(solution: Solution, out: Path) -> None:
     """Write every output file of a solve into ``out`` (see the module docstring)."""
-    from .consistency import consistency_check
-
     model = solution.model
     names = list(model.coordinate_names)
     write_storage(out / "states.sto", _table(solution.times, names + [f"{c}_speed" for c in names],
@@ -221,21 +222,14 @@ def write_reproduction(solution: Solution, out: Path) -> dict:
     ``problem.json`` (:func:`~collocate.problem.problem_to_dict`), and the trial over the window on the solution's
     times (``trial_states.sto``, ``trial_grf.mot``); return :func:`collocate.analysis.summarize` of the trial
     (pre) vs the solution (post), or ``{"error": ...}`` when the window lacks a gait event it needs."""
-    import dataclasses
-    import shutil
-
-    from .errors import CollocateError
-    from .problem import problem_to_dict
-    from .solve import trial_motion
-
     model, problem = solution.model, solution.setup.problem
     if model.xml is not None:
         (out / "model.xml").write_text(model.xml)
     else:
         shutil.copyfile(model.source, out / "model.xml")
     (out / "problem.json").write_text(json.dumps(problem_to_dict(problem), indent=2))
-    pre = dataclasses.replace(trial_motion(model, solution.setup.trial, solution.times, problem),
-                              belt_velocity=np.asarray(solution.floor_velocity, float))
+    pre = trial_motion(model, solution.setup.trial, solution.times, problem.filter, problem.affected_side,
+                       belt_velocity=solution.floor_velocity)
     names = list(model.coordinate_names)
     write_storage(out / "trial_states.sto", _table(pre.time, names + [f"{c}_speed" for c in names],
                                                    [pre.q, pre.qdot]), name="trial_states")
@@ -251,8 +245,6 @@ def _analysis(model, pre, post, problem) -> dict:
     """``analysis.summarize`` at the problem's event threshold; when either motion's affected foot is already
     loaded above it at the window's first point (a contact model touching early has no heel strike in the
     window), the threshold is raised for both motions to the next 5 N above that load, and recorded."""
-    import math
-
     side, threshold = problem.affected_side, problem.event_threshold_n
     start_load = max(float(m.foot(side).force[0, 1]) for m in (pre, post))
     used = threshold if start_load <= threshold else 5.0 * math.floor(start_load / 5.0 + 1.0)
@@ -266,8 +258,6 @@ def _analysis(model, pre, post, problem) -> dict:
 
 def summary_dict(solution: Solution, log: Path | None = None) -> dict:
     """The JSON-ready summary of a solve (see docs/architecture.md for the keys)."""
-    from .problem import problem_hash
-
     sizes = solution.transcription.sizes()
     peaks = solution.peak_summary()
     return {

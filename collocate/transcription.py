@@ -6,10 +6,8 @@ implicit mode), excitations e ∈ [−1, 1]. At every collocation point the inve
 foot–ground contact forces equals the actuator torques, τ_ID(q, u, a) = B·diag(F_opt)·e, with unactuated rows
 (the six pelvis coordinates) equal to zero: no residual actuators.
 
-Defects, per interval of length h between mesh points k and k+1 (midpoint m for Hermite–Simpson):
-* trapezoidal: (q₊ − q)/h = (u + u₊)/2, (u₊ − u)/h = (a + a₊)/2; cost by the trapezoidal rule;
-* Hermite–Simpson (separated form): q_m = (q + q₊)/2 + h/8·(u − u₊), u_m = (u + u₊)/2 + h/8·(a − a₊),
-  (q₊ − q)/h = (u + 4u_m + u₊)/6, (u₊ − u)/h = (a + 4a_m + a₊)/6, e_m = (e + e₊)/2; cost by Simpson's rule.
+The scheme (:mod:`collocate.schemes`) places the points, weights the cost and defines the defects; the goals
+(:mod:`collocate.goals`) give the cost integrand; the path bounds (:mod:`collocate.bounds`) narrow the boxes.
 
 Scaling: variables are divided by per-coordinate scales (q: 1 rad or 1 m; u, a: from the reference motion);
 defects are divided by the u/a scales, dynamics rows by body weight (slides), the optimal force (actuated rows)
@@ -26,61 +24,67 @@ from dataclasses import dataclass, field
 import casadi as ca
 import numpy as np
 
+from .bounds import BoundContext, PathBound
+from .conventions import GRAVITY
+from .goals import Goal, GoalContext, Point, integrand_sizes, split
+from .kernels import compiled_lazily
 from .model import Model
+from .schemes import Scheme
 
-GRAVITY = 9.80665  # m/s²
 UNACTUATED_MOMENT_SCALE = 100.0  # N·m, scale of unactuated rotational residual rows
+UNBOUNDED = 10.0  # rad or m: the box of coordinates without a range
 
 
 @dataclass
 class TrackingOCP:
-    """A tracking optimal-control problem as arrays and callables (built from a Problem and a Trial).
+    """A tracking optimal-control problem as arrays, callables and objects (built by a formulation).
 
-    ``reference(times) -> (q, u, a)`` each (len(times), n) in rad/m (per s, per s²), the data to track and the
-    initial guess; ``weight_q``/``weight_u`` (n,) tracking weights per coordinate; ``effort_weight`` (na,) per
-    actuator; ``q_bounds(times) -> (lower, upper)`` each (len(times), n); ``guess_excitation(times)`` (len, na).
+    ``reference(times) -> (q, u, a)`` each (len(times), n) in rad/m (per s, per s²): the data to track, the initial
+    guess and the variable scales; ``goals``: the cost terms with the ``goal_context`` they take their numbers
+    from; ``bounds``: the path bounds with their ``bound_context`` (on top of the model's ranges and e ∈ [−1, 1]);
+    ``guess_excitation(times)`` (len, na); ``floor_velocity`` (3,) m/s, ground frame (a treadmill belt).
     """
 
     model: Model
     start: float  # s
     end: float  # s
     intervals: int
-    scheme: str
+    scheme: Scheme
     reference: object
-    weight_q: np.ndarray
-    weight_u: np.ndarray
-    effort_weight: np.ndarray
-    q_bounds: object
+    goals: tuple[Goal, ...]
+    goal_context: GoalContext
     guess_excitation: object
     mass_kg: float
-    grf_weight: float = 0.0  # weight of Σ_feet |F_model − F_measured|² / (body weight)²; 0 = off
-    measured_grf: object = None  # measured_grf(times) -> (len, 3, nfeet) N, ground frame, feet as model.feet
-    floor_velocity: np.ndarray = field(default_factory=lambda: np.zeros(3))  # m/s, ground frame (treadmill belt)
-    e_bounds: object = None  # e_bounds(times) -> (lower, upper) each (len, na), within [−1, 1]; None: [−1, 1]
+    bounds: tuple[PathBound, ...] = ()
+    bound_context: BoundContext | None = None
+    floor_velocity: np.ndarray = field(default_factory=lambda: np.zeros(3))
 
+    @property
+    def goal_types(self) -> tuple[type, ...]:
+        return tuple(type(g) for g in self.goals)
 
-def collocation_times(start: float, end: float, intervals: int, scheme: str) -> np.ndarray:
-    """Times (s) of the collocation points: mesh points, with interval midpoints interleaved for Hermite–Simpson."""
-    if scheme == "hermite-simpson":
-        return np.linspace(start, end, 2 * intervals + 1)
-    if scheme == "trapezoidal":
-        return np.linspace(start, end, intervals + 1)
-    raise ValueError(f"unknown transcription {scheme!r}")
+    def goal(self, key: str) -> Goal | None:
+        """The goal with YAML key ``key``, or None."""
+        return next((g for g in self.goals if g.key == key), None)
 
+    def coordinate_limits(self, times) -> tuple[np.ndarray, np.ndarray]:
+        """(lower, upper) q (len(times), n; rad/m): the model's ranges narrowed by the bounds."""
+        model = self.model
+        lo = np.array([c.range[0] if c.range else -UNBOUNDED for c in model.coordinates])
+        hi = np.array([c.range[1] if c.range else UNBOUNDED for c in model.coordinates])
+        q_ref = self.reference(times)[0]
+        lower, upper = np.tile(lo, (len(times), 1)), np.tile(hi, (len(times), 1))
+        for bound in self.bounds:
+            bound.coordinate_limits(model, q_ref, lower, upper)
+        return lower, np.maximum(upper, lower)
 
-def quadrature_weights(times: np.ndarray, scheme: str) -> np.ndarray:
-    """Weights w with ∫ L dt ≈ Σ w_i L(t_i) for the scheme's points (trapezoidal or Simpson per interval)."""
-    w = np.zeros(times.size)
-    if scheme == "trapezoidal":
-        h = np.diff(times)
-        w[:-1] += h / 2
-        w[1:] += h / 2
-        return w
-    h = times[2::2] - times[:-2:2]
-    w[:-2:2] += h / 6
-    w[1::2] += 4 * h / 6
-    w[2::2] += h / 6
-    return w
+    def excitation_limits(self, times) -> tuple[np.ndarray, np.ndarray]:
+        """(lower, upper) excitations (len(times), na): [−1, 1] narrowed by the bounds."""
+        shape = (len(times), len(self.model.actuators))
+        lower, upper = -np.ones(shape), np.ones(shape)
+        for bound in self.bounds:
+            bound.excitation_limits(self.bound_context, times, lower, upper)
+        return np.clip(lower, -1, 1), np.clip(upper, -1, 1)
 
 
 @dataclass
@@ -97,7 +101,7 @@ class Transcription:
     ubg: np.ndarray
     scale: np.ndarray  # (nx,) per-point variable scales
     constraint_names: list = field(default_factory=list)
-    cost_terms: ca.Function | None = None
+    cost_terms: ca.Function | None = None  # x -> one output per goal (its integral), named by the goal's key
     build_seconds: float = 0.0
     derivatives: dict = field(default_factory=dict)  # nlpsol's grad_f, jac_g, hess_lag (exact, assembled)
     warm_start_seconds: float = 0.0  # time spent computing x0 by another solve (Hermite–Simpson from trapezoidal)
@@ -120,7 +124,7 @@ class Transcription:
         """Numbers of variables, constraints and nonzeros of the constraint Jacobian and Lagrangian Hessian."""
         x, g = self.nlp["x"], self.nlp["g"]
         sizes = {"variables": int(x.numel()), "constraints": int(g.numel()),
-                 "points": int(self.times.size), "intervals": self.ocp.intervals, "scheme": self.ocp.scheme}
+                 "points": int(self.times.size), "intervals": self.ocp.intervals, "scheme": self.ocp.scheme.name}
         if self.derivatives:
             sizes["jacobian_nonzeros"] = int(self.derivatives["jac_g"].sparsity_out(1).nnz())
             sizes["hessian_nonzeros"] = int(self.derivatives["hess_lag"].sparsity_out(0).nnz())
@@ -160,47 +164,54 @@ def _variable_scales(model: Model, q_ref, u_ref, a_ref, na) -> np.ndarray:
 
 def kernel_parameters(ocp: TrackingOCP, scale: np.ndarray) -> np.ndarray:
     """The problem-specific numbers the per-point kernel takes as its ``par`` input (so that the kernel itself
-    depends on the model only, and a compiled kernel serves every problem on that model): variable scales (nx),
-    dynamics row scales (n), tracking weights of q and q̇ (n each), effort weights (na), the GRF-tracking weight,
-    the floor velocity (3, m/s, ground frame), the body weight (N) and the contact sphere centres (3 x nsphere,
-    m, body frames, column by column: a calibrated model shares its kernels with the uncalibrated one)."""
+    depends on the model and the goal types only, and a compiled kernel serves every problem on that model):
+    variable scales (nx), dynamics row scales (n), the floor velocity (3, m/s, ground frame), the body weight (N),
+    the contact sphere centres (3 x nsphere, m, body frames, column by column: a calibrated model shares its
+    kernels with the uncalibrated one), then each goal's :meth:`~collocate.goals.Goal.parameters`."""
     model = ocp.model
-    return np.concatenate([scale, _row_scales(model, ocp.mass_kg), ocp.weight_q, ocp.weight_u, ocp.effort_weight,
-                           [ocp.grf_weight], ocp.floor_velocity, [ocp.mass_kg * GRAVITY],
-                           model.sphere_positions.ravel(order="F")])
+    return np.concatenate([scale, _row_scales(model, ocp.mass_kg), ocp.floor_velocity, [ocp.mass_kg * GRAVITY],
+                           model.sphere_positions.ravel(order="F"),
+                           *(g.parameters(ocp.goal_context) for g in ocp.goals)])
 
 
-def point_kernel(model: Model) -> ca.Function:
-    """Per collocation point: scaled dynamics rows (n) and the cost integrand terms (tracking, effort).
+def kernel_reference(ocp: TrackingOCP, times: np.ndarray) -> np.ndarray:
+    """Each goal's reference values at the collocation points, side by side (len(times), Σ reference sizes)."""
+    return np.hstack([np.zeros((len(times), 0)), *(g.reference(ocp.goal_context, times) for g in ocp.goals)])
 
-    Inputs: the scaled point block x̃ = [q, u, a, e]/scale, the reference (q_exp, u_exp, measured foot forces)
-    and the parameters of :func:`kernel_parameters`.
+
+def point_kernel(model: Model, goal_types: tuple = ()) -> ca.Function:
+    """Per collocation point: the scaled dynamics rows (n) and one cost integrand per goal type.
+
+    Inputs: the scaled point block x̃ = [q, u, a, e]/scale, the goals' reference values and the parameters of
+    :func:`kernel_parameters`.
     """
-    n, na, nf, ns = model.n, len(model.actuators), len(model.feet), len(model.contact_spheres)
+    n, na, ns = model.n, len(model.actuators), len(model.contact_spheres)
     nx = 3 * n + na
-    xs, ref = ca.SX.sym("x", nx), ca.SX.sym("ref", 2 * n + 3 * nf)
-    par = ca.SX.sym("par", nx + 3 * n + na + 5 + 3 * ns)
-    scale, row_scale, w_q, w_u, w_e, w_grf, v_floor, body_weight, spheres = ca.vertsplit(
-        par, np.cumsum([0, nx, n, n, n, na, 1, 3, 1, 3 * ns]).tolist())
+    ref_sizes, par_sizes = integrand_sizes(model, goal_types)
+    xs, ref = ca.SX.sym("x", nx), ca.SX.sym("ref", sum(ref_sizes))
+    par = ca.SX.sym("par", nx + n + 4 + 3 * ns + sum(par_sizes))
+    scale, row_scale, v_floor, body_weight, spheres, goal_par = ca.vertsplit(
+        par, np.cumsum([0, nx, n, 3, 1, 3 * ns, sum(par_sizes)]).tolist())
     x = xs * scale
     q, u, a, e = x[:n], x[n:2 * n], x[2 * n:3 * n], x[3 * n:]
-    tau, feet = model.residual_and_foot_forces_function(q, u, a, v_floor, ca.reshape(spheres, 3, ns))
+    tau, force, moment, origin, rotation = model.point_dynamics_function(q, u, a, v_floor, ca.reshape(spheres, 3, ns))
     rows = (tau - ca.mtimes(ca.DM(_actuation_matrix(model)), e)) / row_scale
-    tracking = ca.dot(w_q, (q - ref[:n]) ** 2) + ca.dot(w_u, (u - ref[n:2 * n]) ** 2)
-    if nf:
-        tracking = tracking + w_grf * ca.sumsqr((ca.vec(feet) - ref[2 * n:]) / body_weight)
-    effort = ca.dot(w_e, e**2)
-    return ca.Function("point", [xs, ref, par], [rows, tracking, effort], ["x", "ref", "par"],
-                       ["dynamics", "tracking", "effort"])
+    point = Point(q, u, a, e, force, moment, origin, rotation, body_weight)
+    terms = [g.integrand(model, point, r, p)
+             for g, r, p in zip(goal_types, split(ref, ref_sizes), split(goal_par, par_sizes))]
+    return ca.Function("point", [xs, ref, par], [rows, *terms], ["x", "ref", "par"],
+                       ["dynamics", *(g.key for g in goal_types)])
 
 
 def derivative_kernels(kernel: ca.Function) -> dict:
-    """Per-point SX functions for the exact derivatives: dynamics and its Jacobian, cost integrand and its
-    gradient, and the upper triangle of the Hessian of σ·(integrand) + λᵀ·(dynamics)."""
+    """Per-point SX functions for the exact derivatives: dynamics and its Jacobian, cost integrand (the sum of the
+    goals' integrands) and its gradient, and the upper triangle of the Hessian of σ·(integrand) + λᵀ·(dynamics)."""
     xs, ref, par = (ca.SX.sym(name, kernel.size1_in(i)) for i, name in enumerate(("x", "ref", "par")))
     lam, sigma = ca.SX.sym("lam", kernel.size1_out(0)), ca.SX.sym("sigma")
-    dyn, tracking, effort = kernel(xs, ref, par)
-    integrand = tracking + effort
+    dyn, *terms = kernel.call([xs, ref, par])
+    integrand = ca.SX(1, 1)
+    for term in terms:
+        integrand = term if integrand.is_zero() else integrand + term
     return {
         "jacobian": ca.Function("point_jacobian", [xs, ref, par], [dyn, ca.jacobian(dyn, xs)]),
         "gradient": ca.Function("point_gradient", [xs, ref, par], [integrand, ca.gradient(integrand, xs)]),
@@ -210,15 +221,13 @@ def derivative_kernels(kernel: ca.Function) -> dict:
 
 
 @functools.lru_cache(maxsize=8)
-def model_kernels(model: Model, compile_kernels: bool = False) -> tuple[ca.Function, dict]:
-    """The point kernel and its derivative kernels (compiled when asked), built once per model and process: they
-    depend on the model only, so a second problem or scheme on the same model (Hermite–Simpson's trapezoidal warm
-    start, a study) reuses them."""
-    kernel = point_kernel(model)
+def model_kernels(model: Model, goal_types: tuple = (), compile_kernels: bool = False) -> tuple[ca.Function, dict]:
+    """The point kernel and its derivative kernels (compiled when asked), built once per model, goal types and
+    process: they depend on nothing else, so a second problem or scheme on the same model (Hermite–Simpson's
+    trapezoidal warm start, a study) reuses them."""
+    kernel = point_kernel(model, goal_types)
     if not compile_kernels:
         return kernel, derivative_kernels(kernel)
-    from .kernels import compiled_lazily
-
     # the derivative kernels follow from the point kernel and derivative_kernels' code: key on those, and build
     # the (large) derivative SX functions only when the cache misses
     source = kernel.serialize() + inspect.getsource(derivative_kernels)
@@ -246,30 +255,28 @@ def transcribe(ocp: TrackingOCP, parallel: str = "serial", threads: int = 1,
     model, scheme = ocp.model, ocp.scheme
     n, na = model.n, len(model.actuators)
     nx = 3 * n + na
-    times = collocation_times(ocp.start, ocp.end, ocp.intervals, scheme)
+    times = scheme.collocation_times(ocp.start, ocp.end, ocp.intervals)
     M = times.size
     q_ref, u_ref, a_ref = ocp.reference(times)
     scale = _variable_scales(model, q_ref, u_ref, a_ref, na)
-    kernel, kernels = model_kernels(model, compile_kernels)
+    kernel, kernels = model_kernels(model, ocp.goal_types, compile_kernels)
     PAR = ca.DM(kernel_parameters(ocp, scale))
-    grf_ref = (ocp.measured_grf(times).reshape(M, -1, order="F") if ocp.grf_weight
-               else np.zeros((M, 3 * len(model.feet))))
-    REF = ca.DM(np.hstack([q_ref, u_ref, grf_ref]).T)
+    REF = ca.DM(kernel_reference(ocp, times).T)
     x = ca.MX.sym("x", nx * M)
     X = ca.reshape(x, nx, M)
-    weights = quadrature_weights(times, scheme)
-    dyn, tracking, effort = _map(kernel, M, parallel, threads)(X, REF, PAR)
-    cost_tracking = ca.mtimes(tracking, ca.DM(weights))
-    cost_effort = ca.mtimes(effort, ca.DM(weights))
-    defects, defect_names = _defects(X, scale, n, na, times, scheme)
+    weights = scheme.quadrature_weights(times)
+    dyn, *rows = _map(kernel, M, parallel, threads).call([X, REF, PAR])
+    costs = [ca.mtimes(row, ca.DM(weights)) for row in rows]
+    defects, defect_names = scheme.defects(X, scale, n, na, times)
     defects = ca.vertcat(*defects)
     g = ca.vertcat(ca.vec(dyn), defects)
     names = [f"dynamics[{model.coordinate_names[i]}]@{k}" for k in range(M) for i in range(n)] + defect_names
-    nlp = {"x": x, "f": cost_tracking + cost_effort, "g": g}
+    nlp = {"x": x, "f": sum(costs[1:], costs[0]) if costs else ca.MX(1, 1), "g": g}
     derivatives = _derivative_functions(x, X, REF, PAR, defects, kernels, weights, n, nx, M, parallel, threads)
-    lbx, ubx = _bounds(ocp, times, q_ref, u_ref, a_ref, scale)
+    lbx, ubx = _bounds(ocp, times, u_ref, a_ref, scale)
     x0 = _guess(ocp, times, q_ref, u_ref, a_ref, scale)
-    terms = ca.Function("cost_terms", [x], [cost_tracking, cost_effort], ["x"], ["tracking", "effort"])
+    goal_names = [g.key for g in ocp.goals]
+    terms = ca.Function("cost_terms", [x], costs, ["x"], goal_names)
     zeros = np.zeros(g.numel())
     return Transcription(ocp, times, nlp, lbx, ubx, x0, zeros, zeros.copy(), scale, names, terms,
                          time.perf_counter() - t_start, derivatives)
@@ -294,60 +301,19 @@ def _derivative_functions(x, X, REF, PAR, defects, kernels, weights, n, nx, M, p
     return {"grad_f": grad_f, "jac_g": jac_g, "hess_lag": hess}
 
 
-def _defects(X, scale, n, na, times, scheme):
-    """Scaled collocation defects (list of MX) and their names."""
-    s = ca.DM(scale)
-    Xu = X * ca.repmat(s, 1, X.shape[1])  # unscaled
-    Q, U, A, E = Xu[:n, :], Xu[n:2 * n, :], Xu[2 * n:3 * n, :], Xu[3 * n:, :]
-    su, sa = ca.repmat(s[n:2 * n], 1, 1), ca.repmat(s[2 * n:3 * n], 1, 1)
-    if scheme == "trapezoidal":
-        h = ca.DM(np.diff(times)).T
-        K = X.shape[1] - 1
-        hq = ca.repmat(h, n, 1)
-        dq = ((Q[:, 1:] - Q[:, :-1]) / hq - (U[:, 1:] + U[:, :-1]) / 2) / ca.repmat(su, 1, K)
-        du = ((U[:, 1:] - U[:, :-1]) / hq - (A[:, 1:] + A[:, :-1]) / 2) / ca.repmat(sa, 1, K)
-        names = [f"defect_{v}[{i}]@{k}" for v in ("q", "u") for k in range(K) for i in range(n)]
-        return [ca.vec(dq), ca.vec(du)], names
-    K = (X.shape[1] - 1) // 2
-    k0, km, k1 = slice(0, -2, 2), slice(1, None, 2), slice(2, None, 2)
-    h = ca.repmat(ca.DM(times[2::2] - times[:-2:2]).T, n, 1)
-    q0, qm, q1 = Q[:, k0], Q[:, km], Q[:, k1]
-    u0, um, u1 = U[:, k0], U[:, km], U[:, k1]
-    a0, am, a1 = A[:, k0], A[:, km], A[:, k1]
-    su_k, sa_k = ca.repmat(su, 1, K), ca.repmat(sa, 1, K)
-    mid_q = (qm - (q0 + q1) / 2 - h / 8 * (u0 - u1)) / h / su_k
-    mid_u = (um - (u0 + u1) / 2 - h / 8 * (a0 - a1)) / h / sa_k
-    dq = ((q1 - q0) / h - (u0 + 4 * um + u1) / 6) / su_k
-    du = ((u1 - u0) / h - (a0 + 4 * am + a1) / 6) / sa_k
-    mid_e = E[:, km] - (E[:, k0] + E[:, k1]) / 2
-    parts = [mid_q, mid_u, dq, du, mid_e]
-    labels = ["midpoint_q", "midpoint_u", "defect_q", "defect_u", "midpoint_e"]
-    names = [f"{lab}[{i}]@{k}" for lab, p in zip(labels, parts) for k in range(K) for i in range(p.shape[0])]
-    return [ca.vec(p) for p in parts], names
-
-
-def _bounds(ocp, times, q_ref, u_ref, a_ref, scale):
+def _bounds(ocp, times, u_ref, a_ref, scale):
     n = ocp.model.n
-    q_lo, q_hi = ocp.q_bounds(times)
+    q_lo, q_hi = ocp.coordinate_limits(times)
     s_u, s_a = scale[n:2 * n], scale[2 * n:3 * n]
     u_lo, u_hi = u_ref.min(axis=0) - 3 * s_u, u_ref.max(axis=0) + 3 * s_u
     a_lo, a_hi = a_ref.min(axis=0) - 3 * s_a, a_ref.max(axis=0) + 3 * s_a
     M = times.size
-    e_lo, e_hi = _excitation_bounds(ocp, times)
+    e_lo, e_hi = ocp.excitation_limits(times)
     lo = np.hstack([q_lo, np.tile(u_lo, (M, 1)), np.tile(a_lo, (M, 1)), e_lo])
     hi = np.hstack([q_hi, np.tile(u_hi, (M, 1)), np.tile(a_hi, (M, 1)), e_hi])
     return (lo / scale).ravel(), (hi / scale).ravel()
 
 
-def _excitation_bounds(ocp, times):
-    """(lower, upper) excitations (len(times), na): [−1, 1], narrowed by ``ocp.e_bounds``."""
-    shape = (times.size, len(ocp.model.actuators))
-    if ocp.e_bounds is None:
-        return -np.ones(shape), np.ones(shape)
-    lo, hi = ocp.e_bounds(times)
-    return np.clip(lo, -1, 1), np.clip(hi, -1, 1)
-
-
 def _guess(ocp, times, q_ref, u_ref, a_ref, scale):
-    e = np.clip(ocp.guess_excitation(times), *_excitation_bounds(ocp, times))
+    e = np.clip(ocp.guess_excitation(times), *ocp.excitation_limits(times))
     return (np.hstack([q_ref, u_ref, a_ref, e]) / scale).ravel()

@@ -11,6 +11,7 @@ import numpy as np
 import pytest
 
 from collocate import analysis as A
+from collocate import mechanics as M
 from collocate import load_model
 from collocate.data import FootReaction
 
@@ -97,7 +98,7 @@ def vertical_feet(model, q, force_n=700.0, first="right"):
 
 def motion(model, q, feet, side="right", static=False):
     zeros = np.zeros_like(q) if static else None
-    return A.Motion(np.arange(len(q)) * DT, model.coordinate_names, q, feet, side, zeros, zeros)
+    return M.Motion(np.arange(len(q)) * DT, model.coordinate_names, q, feet, side, zeros, zeros)
 
 
 # ---- peaks ----------------------------------------------------------------------------------------------
@@ -108,7 +109,7 @@ def test_peaks_of_an_analytic_double_hump():
     s = (t - 0.2) / 0.8
     curve = np.where(s < 0.5, 0.7, 0.9) * np.sin(2 * np.pi * s) ** 2
     curve = np.where((s < 0) | (s > 1), 10.0, curve)
-    first, second = A.peaks(t, curve, 0.2, 1.0)
+    first, second = M.peaks(t, curve, 0.2, 1.0)
     assert first == pytest.approx(0.7, abs=1e-12)
     assert second == pytest.approx(0.9, abs=1e-12)
 
@@ -139,15 +140,15 @@ def static_knee_case(model, side, medial_m=0.03, posterior_m=0.05, force_n=700.0
 def test_vertical_force_medial_and_posterior_of_the_knee_gives_positive_kam_and_kfm(zero_g_model, side):
     # No gravity, no motion: the knee moments are the ground reaction's alone. 700 N up, 3 cm medial, 5 cm
     # posterior of the knee centre: external varus moment 700 × 0.03 = 21 N·m, external flexion 700 × 0.05 = 35.
-    out = A.external_knee_moments(zero_g_model, static_knee_case(zero_g_model, side), side)
+    out = M.external_knee_moments(zero_g_model, static_knee_case(zero_g_model, side), side)
     np.testing.assert_allclose(out["kam"], 21.0, atol=1e-9)
     np.testing.assert_allclose(out["kfm"], 35.0, atol=1e-9)
 
 
 def test_lateral_force_gives_negative_kam_and_gravity_only_shifts_it(model):
     # With gravity the shank and foot weights add a small moment; the sign still follows the force's side.
-    lateral = A.external_knee_moments(model, static_knee_case(model, "right", medial_m=-0.03), "right")["kam"]
-    medial = A.external_knee_moments(model, static_knee_case(model, "right", medial_m=0.03), "right")["kam"]
+    lateral = M.external_knee_moments(model, static_knee_case(model, "right", medial_m=-0.03), "right")["kam"]
+    medial = M.external_knee_moments(model, static_knee_case(model, "right", medial_m=0.03), "right")["kam"]
     assert np.all(lateral < -15) and np.all(medial > 15)
     np.testing.assert_allclose(medial - lateral, 700 * 0.06, atol=1e-9)
 
@@ -158,22 +159,22 @@ def test_kfm_sign_comes_from_the_model(zero_g_model):
         '<joint name="knee_angle_r" type="hinge" axis="0 0 1" range="-2.0943951 0.17453293"/>',
         '<joint name="knee_angle_r" type="hinge" axis="0 0 -1" range="-0.17453293 2.0943951"/>')
     flipped = load_model(text)
-    assert A.coordinate_sign(zero_g_model, "knee_angle_r", "right", "flexion") == -1.0
-    assert A.coordinate_sign(flipped, "knee_angle_r", "right", "flexion") == 1.0
-    out = A.external_knee_moments(flipped, static_knee_case(flipped, "right"), "right")
+    assert M.coordinate_sign(zero_g_model, "knee_angle_r", "right", "flexion") == -1.0
+    assert M.coordinate_sign(flipped, "knee_angle_r", "right", "flexion") == 1.0
+    out = M.external_knee_moments(flipped, static_knee_case(flipped, "right"), "right")
     np.testing.assert_allclose(out["kfm"], 35.0, atol=1e-9)
 
 
 @pytest.mark.parametrize("side", ["right", "left"])
 def test_grf_moment_kam_matches_inverse_dynamics_without_gravity(zero_g_model, side):
     case = static_knee_case(zero_g_model, side)
-    np.testing.assert_allclose(A.grf_knee_adduction_moment(zero_g_model, case, side), 21.0, atol=1e-9)
+    np.testing.assert_allclose(M.grf_knee_adduction_moment(zero_g_model, case, side), 21.0, atol=1e-9)
 
 
 def test_moment_normalisations():
     # 50 N·m for 70 kg, 1.75 m: 100·50/(70·9.80665·1.75) = 4.1621 %BW·Ht; 50/70 = 0.7143 N·m/kg.
-    assert A.percent_bw_ht(50.0, 70.0, 1.75) == pytest.approx(5000 / (70 * 9.80665 * 1.75))
-    assert A.per_kg(50.0, 70.0) == pytest.approx(50 / 70)
+    assert M.percent_bw_ht(50.0, 70.0, 1.75) == pytest.approx(5000 / (70 * 9.80665 * 1.75))
+    assert M.per_kg(50.0, 70.0) == pytest.approx(50 / 70)
 
 
 # ---- critical coordinates -------------------------------------------------------------------------------
@@ -238,11 +239,11 @@ def test_step_parameters_on_a_treadmill(model):
     d, _ = heading_axes(30.0)
     q = walking_q(model, heading_deg=30.0, speed=0.0)
     mo = motion(model, q, vertical_feet(model, q))
-    mo = A.Motion(mo.time, mo.coordinate_names, mo.q, mo.feet, "right", belt_velocity=-1.2 * d)
+    mo = M.Motion(mo.time, mo.coordinate_names, mo.q, mo.feet, "right", belt_velocity=-1.2 * d)
     out = A.step_parameters(model, mo, "right")
     assert out["step_length_m"] == pytest.approx(0.6, abs=1e-9)
     assert out["step_width_m"] == pytest.approx(0.167, abs=1e-9)
-    np.testing.assert_allclose(A.progression_direction(model, mo), d, atol=1e-12)
+    np.testing.assert_allclose(M.progression_direction(model, mo), d, atol=1e-12)
 
 
 @pytest.mark.parametrize("side", ["right", "left"])
@@ -306,7 +307,7 @@ def test_motion_from_states_sums_the_contact_spheres(model):
     q = walking_q(model, 0.0)
     q[:, model.coordinate_index("pelvis_ty")] = 0.93 - 0.015  # feet pressed into the floor
     qd = np.zeros_like(q)
-    mo = A.motion_from_states(model, np.arange(3) * DT, q[:3], qd[:3], "right")
+    mo = M.motion_from_states(model, np.arange(3) * DT, q[:3], qd[:3], "right")
     forces, points = model.contact_function(q[1], qd[1], np.zeros(3), model.sphere_positions)
     forces, points = np.array(forces), np.array(points)
     right = [k for k, s in enumerate(model.contact_spheres) if s.body.endswith("_r")]
@@ -327,7 +328,7 @@ def test_summarize_and_participant_table(model):
     # 10° external hip rotation turns the foot 10° out (the 2° hip abduction tilts it by a few hundredths)
     assert summary["foot_progression_angle_deg"]["change"] == pytest.approx(10.0, abs=0.05)
     assert summary["kam"]["pre"]["first_peak_pct_bw_ht"] == pytest.approx(
-        A.percent_bw_ht(summary["kam"]["pre"]["first_peak_nm"], model.total_mass, 1.75))
+        M.percent_bw_ht(summary["kam"]["pre"]["first_peak_nm"], model.total_mass, 1.75))
     json.dumps(summary)
     rows = A.participant_table([summary, summary])
     by = {r["metric"]: r for r in rows}

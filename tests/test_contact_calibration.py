@@ -109,16 +109,18 @@ def test_calibrated_model_shares_the_compiled_kernels(gait3d):
     """Sphere centres are a kernel input, not constants: a calibrated model's per-point kernels serialize exactly
     as the generic model's (one compile serves every calibration), and the generic model's residual fed the moved
     centres equals the moved model's own residual (its MJCF geoms)."""
+    from collocate.goals import CoordinateTracking, Effort
     from collocate.kernels import kernel_key
     from collocate.transcription import derivative_kernels, point_kernel
 
+    goals = (CoordinateTracking, Effort)
     moved = with_sphere_offsets(gait3d, {"contact_r_s1": (0.01, 0.02, -0.004), "contact_l_s6": (-0.02, 0.01, 0.0)})
-    ours, theirs = derivative_kernels(point_kernel(gait3d)), derivative_kernels(point_kernel(moved))
+    ours, theirs = derivative_kernels(point_kernel(gait3d, goals)), derivative_kernels(point_kernel(moved, goals))
     assert all(kernel_key(ours[name]) == kernel_key(theirs[name]) for name in ours)
     q, qd = _rocking_motion(gait3d, frames=3)
     qdd = np.random.default_rng(5).normal(0, 5, q.shape)
     for k in range(3):
-        fed = gait3d.residual_and_foot_forces_function(q[k], qd[k], qdd[k], np.zeros(3), moved.sphere_positions)[0]
+        fed = gait3d.point_dynamics_function(q[k], qd[k], qdd[k], np.zeros(3), moved.sphere_positions)[0]
         own = moved.dynamics_residual_function(q[k], qd[k], qdd[k], np.zeros(3))
         generic = gait3d.dynamics_residual_function(q[k], qd[k], qdd[k], np.zeros(3))
         np.testing.assert_allclose(np.array(fed), np.array(own), rtol=1e-12, atol=1e-9)

@@ -24,8 +24,8 @@ import pytest
 from collocate import demo
 from collocate.data import load_trial
 from collocate.problem_file import load_problem
-from collocate.solve import inverse_dynamics_of_trial
-from collocate.transcription import GRAVITY
+from collocate.reference import trial_inverse_dynamics
+from collocate.conventions import GRAVITY
 
 SHARED = (Path(__file__).resolve().parents[2] / "shared").as_posix()
 BUDGET_S = 300.0  # s: loose on purpose (CI machines vary); the target on a 2-core machine is 120 s
@@ -68,7 +68,7 @@ def test_synthetic_grf_is_consistent_with_synthetic_kinematics(demo_run):
     model = result.solution.model
     t0, t1 = trial.span
     times = trial.coordinates.time[(trial.coordinates.time > t0 + 0.02) & (trial.coordinates.time < t1 - 0.02)]
-    tau = inverse_dynamics_of_trial(model, trial, times, problem)
+    tau = trial_inverse_dynamics(model, trial, times, problem.filter)
     body_weight = problem.mass_kg * GRAVITY
     forces = [model.coordinate_index(c) for c in ("pelvis_tx", "pelvis_ty", "pelvis_tz")]
     rms_pct = 100 * np.sqrt(np.mean(tau[:, forces] ** 2, axis=0)) / body_weight

@@ -15,7 +15,8 @@ from jsonschema import Draft202012Validator
 from collocate import ProblemError, load_model
 from collocate.cli import main
 from collocate.data import Table, grf_table, write_storage
-from collocate.problem import EffortGoal, Problem, TrackingGroup, Window, problem_hash, problem_to_dict
+from collocate.goals import Effort, TrackingGroup
+from collocate.problem import Problem, Window, problem_hash, problem_to_dict
 from collocate.problem_file import check_against_trial, load_problem, load_problem_trial, resolve
 from collocate.contact_calibration import MAX_HORIZONTAL_OFFSET_M, MAX_VERTICAL_OFFSET_M, REGULARIZATION
 
@@ -103,29 +104,29 @@ def test_gupta_file_resolves_to_method_md_numbers(tmp_path, gait3d):
     assert (p.mass_kg, p.height_m, p.affected_side) == (72.8, 1.70, "right")
     assert p.window == Window(stance=0, before_s=0.050, after_s=0.040)
     assert p.mesh_interval_s == 0.010 and p.transcription == "trapezoidal"
-    groups = {g.weight: g for g in p.tracking}
+    groups = {g.weight: g for g in p.goal("tracking").groups}
     assert sorted(groups) == [100, 500, 1000]
     assert set(groups[1000].coordinates) == PELVIS
     assert set(groups[500].coordinates) == TRUNK | leg("l")
     assert set(groups[100].coordinates) == leg("r")
-    assert all(g.velocity_factor == pytest.approx(1 / 5) for g in p.tracking)
-    assert p.effort == EffortGoal(weight=10, factors={"knee_adduction_r": 100, "knee_angle_r": "kfm_rule"})
-    knee = [b for b in p.bounds if b.coordinate == "knee_adduction_r"]
+    assert all(g.velocity_factor == pytest.approx(1 / 5) for g in p.goal("tracking").groups)
+    assert p.goal("effort") == Effort(weight=10, factors={"knee_adduction_r": 100, "knee_angle_r": "kfm_rule"})
+    knee = [b for b in p.coordinate_bounds if b.coordinate == "knee_adduction_r"]
     assert len(knee) == 1 and knee[0].relative
     assert (knee[0].lower, knee[0].upper) == pytest.approx((-10 * math.pi / 180, 10 * math.pi / 180))
     assert p.zero_initial_excitations == ("knee_adduction_r",)
     assert (p.initial_states, p.initial_excitations) == ("data", "inverse_dynamics")
     assert p.event_threshold_n == 20.0
     # the file's own choices for the RCNL trial (not method.md's): 10 Hz on provider-filtered IK, the documented belt
-    assert (p.filter_cutoff_hz, p.filter_order, p.belt_velocity) == (10.0, 4, (-1.2, 0.0, 0.0))
+    assert (p.filter.cutoff_hz, p.filter.order, p.belt_velocity) == (10.0, 4, (-1.2, 0.0, 0.0))
     assert p.resolved and p.name == "gupta2022_kam_reduction"
 
 
 def test_gupta_file_left_affected_swaps_the_groups(tmp_path, gait3d):
     p = resolve(load_problem(GUPTA, gupta_overrides(tmp_path) + ["participant.affected_side=left"]), gait3d)
-    assert {g.weight: set(g.coordinates) for g in p.tracking}[100] == leg("l")
-    assert {g.weight: set(g.coordinates) for g in p.tracking}[500] == TRUNK | leg("r")
-    assert set(p.effort.factors) == {"knee_adduction_l", "knee_angle_l"}
+    assert {g.weight: set(g.coordinates) for g in p.goal("tracking").groups}[100] == leg("l")
+    assert {g.weight: set(g.coordinates) for g in p.goal("tracking").groups}[500] == TRUNK | leg("r")
+    assert set(p.goal("effort").factors) == {"knee_adduction_l", "knee_angle_l"}
     assert p.zero_initial_excitations == ("knee_adduction_l",)
 
 
@@ -156,8 +157,8 @@ def test_set_overrides_any_field_with_yaml_values(tmp_path, monkeypatch):
                             "goals.tracking[0].weight=250", "trial.mapping=r=left,l=right",
                             "trial.ik=elsewhere/ik.mot", "solver.ipopt.linear_solver=ma57", "window.start_s=0.5",
                             "window.end_s=1.25"])
-    assert p.mesh_interval_s == 0.02 and p.affected_side == "left" and p.filter_cutoff_hz is None
-    assert p.tracking[0].weight == 250 and p.mapping == {"r": "left", "l": "right"}
+    assert p.mesh_interval_s == 0.02 and p.affected_side == "left" and p.filter.cutoff_hz is None
+    assert p.goal("tracking").groups[0].weight == 250 and p.mapping == {"r": "left", "l": "right"}
     assert Path(p.ik).resolve() == (other / "ik.mot").resolve()  # --set paths are relative to the working directory
     assert Path(p.grf).resolve() == (tmp_path / "p" / "grf.mot").resolve()
     assert p.solver["linear_solver"] == "ma57" and p.window == Window(start=0.5, end=1.25)
@@ -190,14 +191,14 @@ def test_schema_defaults_agree_with_the_dataclasses(tmp_path):
     text = "\n".join(line for line in BASE.splitlines() if not line.startswith(("mesh", "  interval", "transc")))
     p = load_problem(write_problem(tmp_path, text))
     plain = Problem(model="m", mass_kg=1, height_m=1, affected_side="right", ik="i", grf="g", mapping={})
-    for name in ("mesh_interval_s", "transcription", "filter_cutoff_hz", "filter_order", "event_threshold_n",
+    for name in ("mesh_interval_s", "transcription", "filter", "event_threshold_n",
                  "window", "initial_states", "initial_excitations", "calibrate_contact",
                  "calibration_max_offset_m", "calibration_regularization"):
         assert getattr(p, name) == getattr(plain, name), name
     assert p.calibration_max_offset_m == (MAX_HORIZONTAL_OFFSET_M, MAX_VERTICAL_OFFSET_M)
     assert p.calibration_regularization == REGULARIZATION  # the problem file's default is the fit's
-    assert p.tracking[0].velocity_factor == TrackingGroup("g", (), 1.0).velocity_factor
-    assert p.effort.weight == EffortGoal().weight
+    assert p.goal("tracking").groups[0].velocity_factor == TrackingGroup("g", (), 1.0).velocity_factor
+    assert p.goal("effort").weight == Effort().weight
 
 
 # --- every kind of mistake: one line naming the file, the line and the field -----------------------------------

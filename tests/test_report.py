@@ -63,7 +63,7 @@ class Page(HTMLParser):
 def solved(tmp_path_factory, shared_data):
     """Two solve output folders (stances 0 and 1 of the trial), each solved once."""
     from collocate.problem_file import load_problem
-    from collocate.solve import solve
+    from collocate.api import solve
 
     root = tmp_path_factory.mktemp("report")
     folders = []

@@ -12,10 +12,13 @@ import mujoco
 import numpy as np
 import pytest
 
+from collocate import mechanics
+from collocate.api import solve
+from collocate.collocation import build
 from collocate.data import read_storage
+from collocate.model import load_model
 from collocate.problem_file import load_problem
-from collocate import analysis
-from collocate.solve import prepare, solve, trial_kinematics
+from collocate.reference import trial_kinematics
 
 from .conftest import ROOT
 from .opensim_oracle import requires_opensim, run_opensim
@@ -134,8 +137,8 @@ def test_kfm_bound_holds_both_kfm_peaks_on_opencap(tmp_path_factory, shared_data
     assert all(post < pre for pre, post in zip(kam["pre"], kam["post"]))
     hs, to = solution.setup.knee_moments_pre["stance"]
     motion = solution.motion()
-    recomputed = analysis.external_knee_moments(solution.model, motion, "right")["kfm"]
-    peaks = analysis.peaks(solution.times, recomputed, hs, to)
+    recomputed = mechanics.external_knee_moments(solution.model, motion, "right")["kfm"]
+    peaks = mechanics.peaks(solution.times, recomputed, hs, to)
     assert all(post <= 1.05 * pre + 0.05 for pre, post in zip(kfm["pre"], peaks)), (kfm["pre"], peaks)
     assert peaks[1] > 0.9 * kfm["pre"][1]  # the bound is what holds it: without it the peak is 23.6 N·m
 
@@ -194,12 +197,10 @@ def test_contact_calibration_is_reported_and_fits_the_trial(rcnl_tracking):
     before, after = calibration["vertical_grf_rms_pct_bw"]["before"], calibration["vertical_grf_rms_pct_bw"]["after"]
     assert all(after[foot] < 20.0 and after[foot] < before[foot] / 5 for foot in before)
     assert max(abs(v) for d in calibration["offsets_mm"].values() for v in d) <= 40.0 + 1e-6
-    from collocate.model import load_model
-    from collocate.solve import trial_kinematics
     written = load_model(out / "model.xml")
     setup = solution.setup
     times = np.linspace(setup.start, setup.end, calibration["frames"])
-    q, qd, _ = trial_kinematics(setup.trial, written, times, setup.problem)
+    q, qd, _ = trial_kinematics(setup.trial, written, times, setup.problem.filter)
     forces, _ = written.sphere_loads(q, qd, setup.ocp.floor_velocity)
     feet = np.array(written.sphere_feet)
     bw = setup.problem.mass_kg * 9.80665
@@ -241,7 +242,7 @@ def test_trial_residuals_obey_newtons_second_law(rcnl_kam):
     setup, model = solution.setup, solution.model
     reported = summary["trial_residuals"]["per_coordinate"]
     times = setup.knee_moments_pre["time"]
-    q, qd, qdd = trial_kinematics(setup.trial, model, times, setup.problem)
+    q, qd, qdd = trial_kinematics(setup.trial, model, times, setup.problem.filter)
     qpos = np.array(model.expansion_function.map(len(times))(q.T, qd.T, qdd.T)[0]).T
     mj = model.compile_fresh()
     data = mujoco.MjData(mj)
@@ -350,7 +351,7 @@ def test_model_without_knee_adduction_reports_the_grf_kam(tmp_path, shared_data)
     moments = read_storage(out / "knee_moments.sto")
     assert np.all(np.isfinite(moments.column("kam_pre"))) and np.all(np.isfinite(moments.column("kam_post")))
     summary = json.loads((out / "summary.json").read_text())
-    pre = prepare(load_problem(GUPTA, [])).knee_moments_pre
-    id_peaks = analysis.peaks(pre["time"], pre["kam"], *pre["stance"])
+    pre = build(load_problem(GUPTA, [])).knee_moments_pre
+    id_peaks = mechanics.peaks(pre["time"], pre["kam"], *pre["stance"])
     for grf_peak, id_peak in zip(summary["kam_peaks_nm"]["pre"], id_peaks):
         assert grf_peak == pytest.approx(id_peak, rel=0.08)

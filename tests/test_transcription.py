@@ -6,24 +6,24 @@ import casadi as ca
 import numpy as np
 import pytest
 
-from collocate.transcription import _defects, collocation_times, quadrature_weights
+from collocate.schemes import scheme
 
 
-@pytest.mark.parametrize("scheme,degree", [("trapezoidal", 1), ("hermite-simpson", 3)])
-def test_quadrature_is_exact_up_to_the_scheme_degree(scheme, degree):
-    t = collocation_times(0.2, 1.0, 8, scheme)
-    w = quadrature_weights(t, scheme)
+@pytest.mark.parametrize("name,degree", [("trapezoidal", 1), ("hermite-simpson", 3)])
+def test_quadrature_is_exact_up_to_the_scheme_degree(name, degree):
+    t = scheme(name).collocation_times(0.2, 1.0, 8)
+    w = scheme(name).quadrature_weights(t)
     for k in range(degree + 1):  # ∫ t^k dt = (b^{k+1} − a^{k+1}) / (k + 1)
         assert w @ t**k == pytest.approx((1.0 ** (k + 1) - 0.2 ** (k + 1)) / (k + 1), rel=1e-12)
     assert w @ t ** (degree + 1) != pytest.approx((1.0 ** (degree + 2) - 0.2 ** (degree + 2)) / (degree + 2), rel=1e-9)
 
 
-def _defect_values(scheme, q_of_t, u_of_t, a_of_t, n=2, na=1):
-    t = collocation_times(0.0, 0.5, 5, scheme)
+def _defect_values(name, q_of_t, u_of_t, a_of_t, n=2, na=1):
+    t = scheme(name).collocation_times(0.0, 0.5, 5)
     X = np.vstack([q_of_t(t), u_of_t(t), a_of_t(t), np.zeros((na, t.size))])
     scale = np.concatenate([np.ones(n), 2 * np.ones(n), 3 * np.ones(n), np.ones(na)])
     Xs = ca.MX.sym("X", X.shape[0], X.shape[1])
-    parts, names = _defects(Xs, scale, n, na, t, scheme)
+    parts, names = scheme(name).defects(Xs, scale, n, na, t)
     values = ca.Function("d", [Xs], [ca.vertcat(*parts)])(X / scale[:, None])
     assert len(names) == values.numel()
     return np.array(values).ravel()

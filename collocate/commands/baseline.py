@@ -5,6 +5,11 @@ from __future__ import annotations
 
 import warnings
 
+from ..baseline import (FilterSpec, baseline_inverse_dynamics, load_baseline_model, parse_belt_velocity, stance_lines,
+                        write_outputs)
+from ..data import DataWarning, load_trial
+from ..errors import display_path
+
 HELP = "inverse dynamics of a trial with its measured GRF: id.sto, knee_moments.sto (KAM/KFM), peaks in summary.json"
 
 
@@ -41,18 +46,13 @@ def add_arguments(parser) -> None:
 
 
 def run(args) -> int:
-    from ..baseline import (FilterSettings, baseline_inverse_dynamics, load_baseline_model, parse_belt_velocity,
-                            stance_lines, write_outputs)
-    from ..data import DataWarning, load_trial
-    from ..errors import display_path
-
     belt = parse_belt_velocity(args.belt_velocity)
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always", DataWarning)
         trial = load_trial(args.ik, args.grf, args.mapping, external_loads=args.external_loads,
                            mass_kg=args.mass_kg, height_m=args.height_m, threshold_n=args.load_threshold_n)
     model, mjcf = load_baseline_model(args.model)
-    settings = FilterSettings(args.cutoff_hz, 4, args.filter)
+    settings = FilterSpec(args.cutoff_hz, 4, args.filter)
     result = baseline_inverse_dynamics(model, trial, settings, args.mass_kg, args.height_m, args.threshold_n)
     paths = write_outputs(result, mjcf, args.output)
     print(f"inverse dynamics of {len(result.time)} samples {result.time[0]:g}–{result.time[-1]:g} s, "

@@ -3,6 +3,8 @@ problem on a synthetic participant built from collocate's own normative gait cur
 
 from __future__ import annotations
 
+from ..demo import headline, run_demo
+
 HELP = ("build a synthetic participant from collocate's normative gait curves, solve the KAM-reduction problem "
         "on it and print the KAM/KFM peaks before → after")
 
@@ -18,8 +20,6 @@ def add_arguments(parser):
 
 
 def run(args) -> int:
-    from collocate.demo import headline, run_demo
-
     result = run_demo(args.output, args.transcription, verbose=not args.quiet, reuse=args.reuse)
     print(headline(result))
     print(f"outputs in {args.output}")

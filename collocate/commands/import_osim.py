@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+from ..errors import display_path
+from ..osim_import import import_osim, write_mjcf
+
 HELP = "convert an OpenSim .osim model to a collocate MJCF (same kinematics and inertia, torque actuators)"
 
 
@@ -19,9 +22,6 @@ def add_arguments(parser) -> None:
 
 
 def run(args) -> int:
-    from ..errors import display_path
-    from ..osim_import import import_osim, write_mjcf
-
     report = import_osim(args.model, add_knee_dofs=args.add_knee_dofs, contact=args.contact, lock=args.lock)
     write_mjcf(report, args.output)
     print(f"wrote {display_path(args.output)}: {len(report.coordinates)} coordinates "

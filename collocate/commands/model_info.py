@@ -5,6 +5,8 @@ from __future__ import annotations
 import json
 import math
 
+from .. import load_model
+
 HELP = "describe a model: coordinates, actuators with optimal forces, contact spheres, total mass"
 
 
@@ -43,8 +45,6 @@ def _range_text(c) -> str:
 
 
 def run(args) -> int:
-    from collocate import load_model
-
     model = load_model(args.model)
     info = describe(model)
     if args.json:

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from ..report import write_reports
+
 HELP = "write a self-contained HTML report (peaks, steps, lever arms, figures, animation) of solve output folders"
 
 
@@ -17,8 +19,6 @@ def add_arguments(parser):
 
 
 def run(args) -> int:
-    from collocate.report import write_reports
-
     for page in write_reports(args.results, args.output, args.renderer):
         print(f"report written: {page}")
     return 0

@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import json
 
+from ..problem_schema import SCHEMA
+
 HELP = "Print the JSON Schema of problem files (YAML), for editors and validators."
 
 
@@ -12,7 +14,5 @@ def add_arguments(parser) -> None:
 
 
 def run(args) -> int:
-    from ..problem_schema import SCHEMA
-
     print(json.dumps(SCHEMA, indent=args.indent or None, ensure_ascii=False))
     return 0

@@ -4,6 +4,10 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from ..api import solve
+from ..collocation import DEFAULT_THREADS
+from ..problem_file import load_problem
+
 HELP = "solve a problem file (YAML) by direct collocation and write states, controls, GRF, knee moments, summary"
 
 
@@ -25,12 +29,8 @@ def add_arguments(parser):
 
 
 def run(args) -> int:
-    from collocate.problem_file import load_problem
-    from collocate.solve import solve
-
     problem = load_problem(args.problem, args.overrides)
     out = Path(args.output) if args.output else Path("results") / problem.name
-    from collocate.solve import DEFAULT_THREADS
 
     threads = args.threads or DEFAULT_THREADS
     solution = solve(problem, out, verbose=not args.quiet, parallel="thread" if threads > 1 else "serial",

@@ -28,6 +28,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ..conventions import DEFAULT_EVENT_THRESHOLD_N
 from ..errors import DataError
 from .storage import Table, read_storage
 
@@ -50,7 +51,7 @@ _PATTERNS = [(re.compile(p), q) for p, q in [
 ]]
 # lab frame with Z up -> OpenSim ground (Y up): x stays, y_os = z_lab, z_os = -y_lab (rotation -90 deg about X)
 Z_UP_TO_Y_UP = np.array([[1.0, 0.0, 0.0], [0.0, 0.0, 1.0], [0.0, -1.0, 0.0]])
-DEFAULT_THRESHOLD_N = 20.0
+DEFAULT_THRESHOLD_N = DEFAULT_EVENT_THRESHOLD_N  # N: a channel is loaded (its CoP defined) above this
 
 
 def classify_label(label: str) -> tuple[str, str, int] | None:

@@ -12,11 +12,14 @@ from dataclasses import dataclass
 import numpy as np
 from scipy import interpolate, signal
 
+from ..conventions import DEFAULT_EVENT_THRESHOLD_N
 from ..errors import DataError
 
 DEFAULT_CUTOFF_HZ = 6.0
 DEFAULT_ORDER = 4
-DEFAULT_THRESHOLD_N = 20.0
+DEFAULT_THRESHOLD_N = DEFAULT_EVENT_THRESHOLD_N
+OPENSIM_FILTER_ORDER = 3  # OpenSim's Signal::LowpassIIR: 3rd-order Butterworth, run forward and backward
+FILTER_KINDS = ("solver", "opensim")
 WINDOW_BEFORE_S = 0.050
 WINDOW_AFTER_S = 0.040
 
@@ -44,6 +47,34 @@ def lowpass(time: np.ndarray, values: np.ndarray, cutoff_hz: float = DEFAULT_CUT
     values = np.asarray(values, float)
     padlen = min(max(3 * max(len(a), len(b)), len(values) // 2), len(values) - 1)
     return signal.filtfilt(b, a, values, axis=0, padtype="odd", padlen=padlen)
+
+
+def opensim_lowpass(time, values, cutoff_hz: float, source=None) -> np.ndarray:
+    """OpenSim's inverse-dynamics tool filter: pad N//2 samples at each end (odd reflection, ``Storage::pad``),
+    3rd-order Butterworth forward and backward. ``values`` (N, M) on uniform ``time`` (s)."""
+    fs = 1.0 / uniform_step(time, source)
+    if not 0 < cutoff_hz < fs / 2:
+        raise DataError(f"cutoff {cutoff_hz} Hz must lie in (0, {fs / 2:g}) Hz (half the sampling rate)", source=source)
+    b, a = signal.butter(OPENSIM_FILTER_ORDER, cutoff_hz, btype="low", fs=fs)
+    values = np.asarray(values, float)
+    return signal.filtfilt(b, a, values, axis=0, padtype="odd", padlen=min(len(values) // 2, len(values) - 1))
+
+
+@dataclass(frozen=True)
+class FilterSpec:
+    """How IK coordinates are low-passed before they are splined and differentiated.
+
+    ``cutoff_hz``: Butterworth cut-off in Hz (None = no filter); ``order``: its order (each pass); ``kind``:
+    ``"solver"`` (:func:`lowpass`) or ``"opensim"`` (:func:`opensim_lowpass`, OpenSim's inverse dynamics tool;
+    ``order`` unused), for comparisons with ID files OpenSim wrote."""
+
+    cutoff_hz: float | None = DEFAULT_CUTOFF_HZ
+    order: int = DEFAULT_ORDER
+    kind: str = "solver"
+
+    def __post_init__(self):
+        if self.kind not in FILTER_KINDS:
+            raise DataError(f"filter {self.kind!r}: expected one of {', '.join(FILTER_KINDS)}")
 
 
 def _check_inside(time, new_time, source):

@@ -18,15 +18,15 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ..conventions import GRAVITY, SIDES
 from ..errors import DataError, display_path
 from . import processing as proc
+from .c3d import read_c3d
 from .grf import GroundReactions, combine, mapping_from_external_loads, read_external_loads, read_grf, to_cop
 from .storage import DataWarning, Table, read_storage
 from .trc import Markers, read_trc
 
-FEET = ("right", "left")
 _FOOT_ALIASES = {"right": "right", "r": "right", "left": "left", "l": "left"}
-GRAVITY = 9.80665  # m/s²
 _TRANSLATION = re.compile(r"(^|_)t[xyz](_|$)|translation", re.IGNORECASE)
 # Coupled coordinates (Rajagopal/Lai patella "knee_angle_r_beta"): OpenSim's degree conversion skips them,
 # so a file with inDegrees=yes holds them in radians already.
@@ -286,7 +286,7 @@ def _choose_mapping(grf, coords, mapping, external_loads, threshold_n) -> tuple[
 
 def _feet(grf: GroundReactions, mapping: dict[str, str], threshold_n: float) -> dict[str, FootReaction]:
     feet = {}
-    for foot in FEET:
+    for foot in SIDES:
         names = [c for c, f in mapping.items() if f == foot]
         if names:
             force, cop, free = combine([grf.channels[c] for c in names], threshold_n)
@@ -322,7 +322,6 @@ def load_trial(ik, grf, mapping=None, *, external_loads=None, mass_kg: float | N
 
 def _read_reactions(path) -> GroundReactions:
     if os.fspath(path).lower().endswith(".c3d"):
-        from .c3d import read_c3d
         return read_c3d(path)[1]
     return read_grf(path)
 

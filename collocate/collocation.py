@@ -1,0 +1,251 @@
+"""The direct-collocation formulation (paper 004): a :class:`~collocate.problem.Problem` resolved against its model
+and trial, transcribed, inspectable, then solved.
+
+:func:`build` loads the model (importing an .osim on the fly) and the trial, checks the problem against both,
+chooses the window and mesh, calibrates the contact when asked, computes the trial's reference quantities (its
+inverse dynamics, knee moments and pelvis residuals), binds the goals and bounds to them and transcribes the
+tracking OCP. The :class:`CollocationProblem` it returns prints its sizes, goals and bounds (``print(built)``);
+:meth:`CollocationProblem.solve` runs Ipopt and writes the outputs (:mod:`collocate.solution`).
+
+A formulation is anything with this shape (docs/architecture.md): ``build(problem) -> built`` with
+``built.describe()`` and ``built.solve(output_dir) -> Solution``.
+"""
+
+from __future__ import annotations
+
+import os
+import tempfile
+import time
+from dataclasses import dataclass, field, replace
+from pathlib import Path
+
+import numpy as np
+
+from . import mechanics
+from .bounds import BoundContext
+from .consistency import describe_trial_residuals, trial_residuals
+from .contact_calibration import fit_sphere_offsets, with_sphere_offsets
+from .conventions import GRAVITY
+from .goals import GoalContext
+from .ipopt import peak_memory_mb, run_ipopt
+from .model import Model
+from .problem import Problem
+from .problem_file import check_against_trial, load_problem_model, load_problem_trial, problem_error, resolve
+from .profile import build_profile, format_profile
+from .reference import measured_foot_forces, trial_inverse_dynamics, trial_kinematics, trial_knee_moments, trial_motion
+from .schemes import HERMITE_SIMPSON, TRAPEZOIDAL, HermiteSimpson, midpoint_states, scheme
+from .solution import Solution, write_outputs
+from .transcription import Transcription, TrackingOCP, transcribe
+
+DEFAULT_THREADS = max(1, min(4, os.cpu_count() or 1))
+#: a mesh this many times finer than the problem's samples the trial's knee moments (the kfm_rule's peak, "pre")
+REFERENCE_GRID_FACTOR = 10
+
+
+@dataclass
+class CollocationProblem:
+    """A problem resolved against its model and trial and transcribed (Moco's ``MocoProblemRep`` with its
+    transcription): everything a solve needs, inspectable before :meth:`solve`.
+
+    ``knee_moments_pre``: ``time`` (s) and the external ``kam``/``kfm`` (N·m) of the affected leg from the trial's
+    inverse dynamics over the window on a grid :data:`REFERENCE_GRID_FACTOR` times finer than the mesh, and the
+    affected ``stance`` (heel strike, toe-off; s); ``kfm_peak_nm``: the larger of its two KFM peaks."""
+
+    problem: Problem
+    model: Model
+    trial: object
+    start: float  # s
+    end: float  # s
+    intervals: int
+    knee_moments_pre: dict
+    kfm_peak_nm: float
+    ocp: TrackingOCP
+    transcription: Transcription
+    stages: dict  # build stage → wall s
+    contact_calibration: object = None  # a ContactCalibration when the problem asks for one
+    trial_residuals: dict = field(default_factory=dict)  # consistency.trial_residuals of the trial over the window
+    parallel: str = "thread"
+    threads: int = DEFAULT_THREADS
+    compile_kernels: bool = False
+
+    @property
+    def build_seconds(self) -> float:
+        return sum(self.stages.values())
+
+    def sizes(self) -> dict:
+        """Variables, constraints, points, nonzeros of the NLP (:meth:`Transcription.sizes`)."""
+        return self.transcription.sizes()
+
+    def describe(self) -> str:
+        """What will be solved: problem, model, window, mesh, NLP sizes, goals with weights, bounds."""
+        p = self.problem
+        lines = [f"problem {p.name}: {p.affected_side} leg, window {self.start:.3f}–{self.end:.3f} s "
+                 f"({self.intervals} intervals of {p.mesh_interval_s * 1000:g} ms), {self.model!r}",
+                 self.transcription.describe(), "goals:"]
+        lines += [f"  {g.describe()}" for g in self.ocp.goals]
+        coordinate_bounds = p.coordinate_bounds
+        relative = [b for b in coordinate_bounds if b.relative]
+        lines.append(f"bounds: {len(coordinate_bounds) - len(relative)} absolute and {len(relative)} around-data "
+                     "coordinate bounds" + (f"; knee flexion moment ≤ {p.kfm_max_pct:g} % of the trial's peaks"
+                                            if p.kfm_max_pct is not None else ""))
+        if self.contact_calibration is not None:
+            lines.append(self.contact_calibration.describe())
+        lines.append(describe_trial_residuals(self.trial_residuals))
+        return "\n".join(lines)
+
+    def __str__(self) -> str:
+        return self.describe()
+
+    def solve(self, output_dir: str | os.PathLike | None = None, *, verbose: bool = True, warm_start: bool = True,
+              profile: bool = False) -> Solution:
+        """Run Ipopt; write the outputs into ``output_dir`` when given. Hermite–Simpson starts from the trapezoidal
+        solution on the same mesh (``warm_start``: from the IK guess it took 80–160 iterations on real data, against
+        9–48 for trapezoidal). ``profile``: print where the time went (always in ``Solution.profile``)."""
+        tr = self.transcription
+        out = Path(output_dir) if output_dir is not None else None
+        if out is not None:
+            out.mkdir(parents=True, exist_ok=True)
+        options = dict(self.problem.solver)
+        if not verbose:
+            options.setdefault("print_level", 0)
+        warm_seconds = 0.0
+        if isinstance(self.ocp.scheme, HermiteSimpson) and warm_start:
+            tr.x0, warm_seconds = _trapezoidal_warm_start(self, options)
+        with tempfile.TemporaryDirectory() as scratch:
+            log = out / "ipopt.log" if out is not None else Path(scratch) / "ipopt.log"
+            result = run_ipopt(tr, options, log)
+        stages = {**self.stages, "solver setup": result.setup_seconds}
+        timings = build_profile(stages, result.stats, result.solve_seconds, result.iterations, result.timing,
+                                warm_seconds)
+        result.solve_seconds += warm_seconds
+        solution = Solution.from_result(self, tr, result, sum(stages.values()), peak_memory_mb(), timings)
+        if out is not None:
+            write_outputs(solution, out)
+        if verbose:
+            print(solution.headline())
+        if profile:
+            print(format_profile(timings))
+        return solution
+
+
+def build(problem: Problem, *, parallel: str = "thread", threads: int = DEFAULT_THREADS,
+          compile_kernels: bool = False, verbose: bool = False) -> CollocationProblem:
+    """Resolve ``problem`` against its model and trial and transcribe it (see the module docstring).
+    ``parallel``/``threads``: how the per-point kernels are mapped over the points; ``compile_kernels``: evaluate
+    them as compiled C, built once per model and cached (:mod:`collocate.kernels`); ``verbose``: print
+    :meth:`CollocationProblem.describe`."""
+    t0 = time.perf_counter()
+    model = load_problem_model(problem)
+    if not problem.resolved:
+        problem = resolve(problem, model)
+    trial = load_problem_trial(problem)
+    start, end = check_against_trial(problem, trial)
+    intervals = max(1, int(round((end - start) / problem.mesh_interval_s)))
+    grid = np.linspace(start, end, REFERENCE_GRID_FACTOR * intervals + 1)
+    floor_velocity = _floor_velocity(problem, model, trial, grid)
+    calibration = None
+    if problem.calibrate_contact:
+        times = np.linspace(start, end, 2 * intervals + 1)  # half the mesh interval
+        model, calibration = calibrate_contact(problem, model, trial, times, floor_velocity)
+    tau = trial_inverse_dynamics(model, trial, grid, problem.filter)
+    moments = trial_knee_moments(model, trial, grid, problem.filter, problem.affected_side, tau)
+    residuals = trial_residuals(model, grid, tau, problem.mass_kg * GRAVITY, problem.height_m)
+    stance = _stance_in(trial.events(problem.affected_side, problem.event_threshold_n).stances(), start, end)
+    kfm_peaks = mechanics.peaks(grid, moments["kfm"], *stance)
+    error = lambda field, message: problem_error(problem, field, message)  # noqa: E731
+    reference = lambda times: trial_kinematics(trial, model, times, problem.filter)  # noqa: E731
+    goal_context = GoalContext(model, reference, problem.mass_kg * GRAVITY, trial, max(kfm_peaks), error)
+    bound_context = BoundContext(model, problem.affected_side, stance, kfm_peaks, error)
+    for bound in problem.bounds:
+        bound.check(bound_context)
+    _check_goal_needs(problem, model)
+    ocp = TrackingOCP(model=model, start=start, end=end, intervals=intervals, scheme=scheme(problem.transcription),
+                      reference=reference, goals=problem.goals, goal_context=goal_context,
+                      guess_excitation=_guess_excitation(problem, model, trial), mass_kg=problem.mass_kg,
+                      bounds=problem.bounds, bound_context=bound_context, floor_velocity=floor_velocity)
+    t1 = time.perf_counter()
+    tr = transcribe(ocp, parallel=parallel, threads=threads, compile_kernels=compile_kernels)
+    stages = {"problem and data": t1 - t0, "transcription": time.perf_counter() - t1}
+    pre = {"time": grid, "kam": moments["kam"], "kfm": moments["kfm"], "stance": stance}
+    built = CollocationProblem(problem, model, trial, start, end, intervals, pre, max(kfm_peaks), ocp, tr, stages,
+                               calibration, residuals, parallel, threads, compile_kernels)
+    if verbose:
+        print(built.describe())
+    return built
+
+
+def _check_goal_needs(problem: Problem, model: Model) -> None:
+    """A goal that reads foot quantities needs a model with contact spheres."""
+    for goal in problem.goals:
+        if any(need.startswith("foot_") for need in goal.needs) and not model.feet:
+            raise problem_error(problem, f"goals.{goal.key}", "the model has no contact spheres on its feet")
+
+
+def calibrate_contact(problem: Problem, model: Model, trial, times, floor_velocity):
+    """(calibrated model, ContactCalibration): the spheres fitted to the trial's IK and vertical GRF at ``times``
+    (s), the floor moving at ``floor_velocity`` (3,) m/s (:mod:`collocate.contact_calibration`)."""
+    q, qd, _ = trial_kinematics(trial, model, times, problem.filter)
+    horizontal, vertical = problem.calibration_max_offset_m
+    calibration = fit_sphere_offsets(model, q, qd, measured_foot_forces(trial, model, times),
+                                     problem.mass_kg * GRAVITY, floor_velocity, max_horizontal_m=horizontal,
+                                     max_vertical_m=vertical, regularization=problem.calibration_regularization)
+    return with_sphere_offsets(model, calibration.offsets), calibration
+
+
+def _floor_velocity(problem: Problem, model: Model, trial, times) -> np.ndarray:
+    """The walking surface's velocity (m/s, ground frame): given, detected ("auto"), or at rest."""
+    if problem.belt_velocity is None:
+        return np.zeros(3)
+    if problem.belt_velocity == "auto":
+        motion = trial_motion(model, trial, times, problem.filter, problem.affected_side)
+        return mechanics.belt_velocity(model, motion, problem.event_threshold_n)
+    return np.asarray(problem.belt_velocity, float)
+
+
+def _guess_excitation(problem: Problem, model: Model, trial):
+    """guess(times) -> excitations (len × na): ID torque / optimal force (or zero), chosen actuators zero."""
+    index = {a.name: j for j, a in enumerate(model.actuators)}
+    force = np.array([a.optimal_force for a in model.actuators])
+    coord_of = [model.coordinate_index(a.coordinate) for a in model.actuators]
+
+    def guess(times):
+        if problem.initial_excitations == "zero":
+            return np.zeros((len(times), len(force)))
+        e = trial_inverse_dynamics(model, trial, times, problem.filter)[:, coord_of] / force
+        for name in problem.zero_initial_excitations:
+            e[:, index[name]] = 0.0
+        return e
+
+    return guess
+
+
+def _stance_in(stances, start, end) -> tuple[float, float]:
+    """The stance (heel strike, toe-off; s) that lies in the window [start, end]."""
+    for hs, to in stances:
+        if hs >= start - 1e-9 and to <= end + 1e-9:
+            return hs, to
+    return start, end
+
+
+def _trapezoidal_warm_start(built: CollocationProblem, options: dict) -> tuple[np.ndarray, float]:
+    """(initial guess, seconds) for Hermite–Simpson: the trapezoidal solution on the same mesh with q̈ re-derived
+    from q̇, midpoints by the scheme's interpolants (cubic Hermite for q and q̇, linear for q̈ and e). Its solve
+    time is added to the Hermite–Simpson time."""
+    t0 = time.perf_counter()
+    tr = built.transcription
+    trap = transcribe(replace(built.ocp, scheme=TRAPEZOIDAL), parallel=built.parallel, threads=built.threads,
+                      compile_kernels=built.compile_kernels)
+    first = run_ipopt(trap, {**options, "print_level": 0})
+    if not first.success:
+        return tr.x0, time.perf_counter() - t0
+    v = trap.unpack(first.x)
+    # the trapezoidal rule constrains only q̈_k + q̈_{k+1}, so its q̈ can carry a free odd–even zig-zag (OpenCap
+    # walking1: ±260 rad/s²) that the Hermite midpoint q̇ would amplify (HS cost 18.6 at the start instead of
+    # 8.6, then 470+ cycling iterations), while linear midpoint q̇ break the midpoint defects (diverged). So
+    # q̈ is re-derived from q̇ (central differences) at mesh points and midpoints follow the scheme from it.
+    v["a"] = np.gradient(v["u"], trap.times, axis=0)
+    _, qm, um, am, em = midpoint_states(trap.times, v["q"], v["u"], v["a"], v["e"])
+    full = HERMITE_SIMPSON.interleave(v, {"q": qm, "u": um, "a": am, "e": em})
+    x0 = np.hstack([full[name] for name in ("q", "u", "a", "e")]) / tr.scale
+    shape = (tr.times.size, -1)
+    return np.clip(x0, tr.lbx.reshape(shape), tr.ubx.reshape(shape)).ravel(), time.perf_counter() - t0

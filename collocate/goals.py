@@ -1,0 +1,404 @@
+"""Cost terms as objects (as Moco's ``MocoGoal`` or bioptim's objectives): each goal has one job.
+
+A goal is a frozen description with a YAML key under ``goals:`` (its JSON Schema entry is :attr:`Goal.schema`),
+a weight, the per-point quantities it reads (:attr:`Goal.needs`), and three pieces the transcription asks for:
+
+* :meth:`Goal.integrand` — its integrand at one collocation point as a CasADi SX expression of the point's
+  quantities (:class:`Point`), the goal's reference values at that point and its parameters. It reads the model
+  and those inputs only, never the goal's own fields, so that one per-point kernel (and its exact, hand-assembled
+  derivatives, compiled or not) serves every problem with the same goal types on the same model;
+* :meth:`Goal.parameters` — the numbers behind it (weights per coordinate or actuator, ...), from a
+  :class:`GoalContext`;
+* :meth:`Goal.reference` — its per-point reference data (the trial's coordinates, forces, ...).
+
+The cost is Σ_goals ∫ integrand dt over the window (the scheme's quadrature). Adding a goal: docs/architecture.md.
+Units: SI inside (rad, m, N); every weight multiplies the squared error in the unit its docstring names.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field, replace
+from typing import ClassVar
+
+import casadi as ca
+import numpy as np
+
+from .conventions import VERTICAL_AXIS
+from .mechanics import body_frames
+
+#: N: the CoP of a foot is tracked (and compared, :func:`collocate.solution.grf_fit`) where its measured vertical
+#: force exceeds this
+COP_MIN_LOAD_N = 100.0
+
+
+@dataclass(frozen=True)
+class Point:
+    """The quantities of one collocation point (CasADi SX, unscaled, ground frame): ``q`` (n, rad/m), ``u`` (n,
+    per s), ``a`` (n, per s²), ``e`` (na, excitations); per foot (columns in ``Model.feet`` order) the contact
+    ``foot_force`` (3 x nfeet, N), its ``foot_moment`` about the ground origin (3 x nfeet, N·m), the foot body's
+    ``foot_origin`` (3 x nfeet, m) and ``foot_rotation`` (9 x nfeet, ground←body, row-major); ``body_weight``
+    (N)."""
+
+    q: object
+    u: object
+    a: object
+    e: object
+    foot_force: object
+    foot_moment: object
+    foot_origin: object
+    foot_rotation: object
+    body_weight: object
+
+
+@dataclass(frozen=True)
+class GoalContext:
+    """What a goal may read when it turns into numbers: the model, the reference motion ``reference(times) ->
+    (q, u, a)`` (each len(times) × n), the trial (None for a synthetic reference), the body weight (N), the trial's
+    peak external knee flexion moment (N·m, None when not computed) and ``error(field, message)`` that makes an
+    error naming the problem file's field."""
+
+    model: object
+    reference: object
+    body_weight_n: float
+    trial: object = None
+    kfm_peak_nm: float | None = None
+    error: object = None
+
+
+class Goal:
+    """Base of every goal (see the module docstring). Subclasses are frozen dataclasses with a ``weight``."""
+
+    key: ClassVar[str] = ""  # YAML key under goals: and the name of its cost term in summary.json
+    needs: ClassVar[tuple[str, ...]] = ()  # Point fields the integrand reads; "trial" when the reference needs one
+    schema: ClassVar[dict] = {}
+    weight: float
+
+    @classmethod
+    def parameter_count(cls, model) -> int:
+        return 0
+
+    @classmethod
+    def reference_count(cls, model) -> int:
+        return 0
+
+    @classmethod
+    def integrand(cls, model, point: Point, ref, par):
+        raise NotImplementedError
+
+    def parameters(self, ctx: GoalContext) -> np.ndarray:
+        return np.zeros(0)
+
+    def reference(self, ctx: GoalContext, times) -> np.ndarray:
+        return np.zeros((len(times), 0))
+
+    @classmethod
+    def from_spec(cls, spec: dict, build) -> Goal | None:
+        """The goal from its validated, default-filled YAML entry (``build``: the problem-file builder, for
+        patterns and errors); None when the entry turns it off."""
+        raise NotImplementedError
+
+    def resolve(self, coordinates, actuators) -> Goal:
+        """The goal with coordinate / actuator patterns expanded (``coordinates``, ``actuators``: the resolver's
+        name expanders, see :mod:`collocate.problem_file`)."""
+        return self
+
+    def describe(self) -> str:
+        return f"{self.key} (weight {self.weight:g})"
+
+
+# ---- coordinate tracking ----------------------------------------------------------------------------------------
+def _pattern_schema(description: str) -> dict:
+    return {"type": "array", "description": description, "minItems": 1, "items": {
+        "type": "string", "minLength": 1,
+        "description": "a coordinate name, a glob pattern (*, ?, [...]) or a group (pelvis, trunk, leg_r, leg_l); "
+                       "{affected} and {unaffected} become the OpenSim side suffix r or l"}}
+
+
+@dataclass(frozen=True)
+class TrackingGroup:
+    """Track the data of ``coordinates``: ``weight·(q_exp − q)²`` and ``weight·velocity_factor·(q̇_exp − q̇)²``
+    (rad² or m², per s²)."""
+
+    name: str
+    coordinates: tuple[str, ...]
+    weight: float
+    velocity_factor: float = 0.2
+
+
+@dataclass(frozen=True)
+class CoordinateTracking(Goal):
+    """Σ_groups Σ_coordinates w·(q_exp − q)² + w·f_v·(q̇_exp − q̇)² (paper 004 Eq. 1; rad², m²)."""
+
+    groups: tuple[TrackingGroup, ...] = ()
+    weight: float = 1.0  # the groups carry their own weights
+
+    key: ClassVar[str] = "tracking"
+    needs: ClassVar[tuple[str, ...]] = ("q", "u")
+    schema: ClassVar[dict] = {
+        "type": "array", "default": [], "description": "coordinate-tracking groups",
+        "items": {"type": "object", "additionalProperties": False, "required": ["coordinates", "weight"],
+                  "description": "track the data of some coordinates: weight·(q_exp − q)² + "
+                                 "weight·velocity_factor·(q̇_exp − q̇)²",
+                  "properties": {
+                      "name": {"type": "string", "description": "group name used in reports (default group_<index>)"},
+                      "coordinates": _pattern_schema("the tracked coordinates; groups must not overlap"),
+                      "weight": {"type": "number", "minimum": 0, "description": "weight of the squared coordinate "
+                                 "error (rad² or m², integrated over the window in s)"},
+                      "velocity_factor": {"type": "number", "minimum": 0, "default": 0.2,
+                                          "description": "velocity weight = weight × velocity_factor (paper 004: "
+                                                         "1/5)"}}}}
+
+    @classmethod
+    def parameter_count(cls, model):
+        return 2 * model.n
+
+    @classmethod
+    def reference_count(cls, model):
+        return 2 * model.n
+
+    @classmethod
+    def integrand(cls, model, point, ref, par):
+        n = model.n
+        return ca.dot(par[:n], (point.q - ref[:n]) ** 2) + ca.dot(par[n:], (point.u - ref[n:]) ** 2)
+
+    def parameters(self, ctx):
+        model = ctx.model
+        wq, wu = np.zeros(model.n), np.zeros(model.n)
+        for group in self.groups:
+            for name in group.coordinates:
+                i = model.coordinate_index(name)
+                wq[i], wu[i] = group.weight, group.weight * group.velocity_factor
+        return np.concatenate([wq, wu])
+
+    def reference(self, ctx, times):
+        q, u, _ = ctx.reference(times)
+        return np.hstack([q, u])
+
+    @classmethod
+    def from_spec(cls, spec, build):
+        groups = tuple(TrackingGroup(name=g.get("name", f"group_{i}"), weight=float(g["weight"]),
+                                     coordinates=build.patterns(f"goals.tracking[{i}].coordinates", g["coordinates"]),
+                                     velocity_factor=float(g["velocity_factor"])) for i, g in enumerate(spec))
+        return cls(groups) if groups else None
+
+    def resolve(self, coordinates, actuators):
+        groups = tuple(replace(g, coordinates=coordinates.expand_all(g.coordinates, f"goals.tracking[{i}].coordinates"))
+                       for i, g in enumerate(self.groups))
+        owner = {}
+        for i, group in enumerate(groups):
+            for name in group.coordinates:
+                if name in owner:
+                    raise coordinates.error(f"goals.tracking[{i}].coordinates",
+                                            f"coordinate {name} is in tracking groups {owner[name]!r} and "
+                                            f"{group.name!r}; groups must not overlap")
+                owner[name] = group.name
+        return replace(self, groups=groups)
+
+    def describe(self):
+        return "tracking: " + ", ".join(f"{g.name} (weight {g.weight:g}, velocity × {g.velocity_factor:g}, "
+                                        f"{len(g.coordinates)} coordinates)" for g in self.groups)
+
+
+# ---- ground reactions ---------------------------------------------------------------------------------------
+@dataclass(frozen=True)
+class GrfTracking(Goal):
+    """weight·Σ_feet |F_sim − F_measured|² / (body weight)²: each foot's measured ground reaction force (N, ground
+    frame, dimensionless after division by the body weight). Not part of paper 004."""
+
+    weight: float = 0.0
+
+    key: ClassVar[str] = "grf_tracking"
+    needs: ClassVar[tuple[str, ...]] = ("foot_force", "trial")
+    schema: ClassVar[dict] = {
+        "type": "object", "additionalProperties": False, "default": {},
+        "description": "weight·Σ_feet |F_sim − F_measured|² / (body weight)²: track each foot's measured ground "
+                       "reaction force (N, ground frame); not part of paper 004 (default off)",
+        "properties": {"weight": {"type": "number", "minimum": 0, "default": 0.0,
+                                  "description": "GRF-tracking weight (0 = off)"}}}
+
+    @classmethod
+    def parameter_count(cls, model):
+        return 1
+
+    @classmethod
+    def reference_count(cls, model):
+        return 3 * len(model.feet)
+
+    @classmethod
+    def integrand(cls, model, point, ref, par):
+        return par[0] * ca.sumsqr((ca.vec(point.foot_force) - ref) / point.body_weight)
+
+    def parameters(self, ctx):
+        return np.array([self.weight])
+
+    def reference(self, ctx, times):
+        forces = np.stack([ctx.trial.ground_reaction(side, times).force for side in ctx.model.feet], axis=2)
+        return forces.reshape(len(times), -1, order="F")
+
+    @classmethod
+    def from_spec(cls, spec, build):
+        return cls(float(spec["weight"])) if spec["weight"] else None
+
+
+@dataclass(frozen=True)
+class CopTracking(Goal):
+    """weight·Σ_feet ρ·|R_simᵀ·F_y,sim·(c_sim − o_sim) − F_y,sim·R_IKᵀ·(c_meas − o_IK)|² (m²): the centre of
+    pressure of each foot in that foot's own frame (origin o, rotation R of its ``calcn``), simulated against the
+    plates' CoP in the trial's (IK) foot frame, with ρ = 1/F_y,meas² where the measured vertical force exceeds
+    :data:`COP_MIN_LOAD_N` (else 0). Multiplying by the simulated load keeps it smooth where a foot unloads; where
+    the simulated load matches the measured one it is the squared CoP distance in m². Not part of paper 004
+    (Moco users ask for it: opensim-core #3688, #3900)."""
+
+    weight: float = 0.0
+
+    key: ClassVar[str] = "cop_tracking"
+    needs: ClassVar[tuple[str, ...]] = ("foot_force", "foot_moment", "foot_origin", "foot_rotation", "trial")
+    schema: ClassVar[dict] = {
+        "type": "object", "additionalProperties": False, "default": {},
+        "description": "weight·Σ_feet |CoP_sim − CoP_measured|² (m², each in its foot's frame) where the measured "
+                       f"vertical force exceeds {COP_MIN_LOAD_N:g} N: track each foot's measured centre of pressure "
+                       "relative to the foot; not part of paper 004 (default off)",
+        "properties": {"weight": {"type": "number", "minimum": 0, "default": 0.0,
+                                  "description": "CoP-tracking weight per m² (0 = off)"}}}
+
+    @classmethod
+    def parameter_count(cls, model):
+        return 1
+
+    @classmethod
+    def reference_count(cls, model):
+        return 4 * len(model.feet)  # per foot: the measured CoP in the IK foot frame (3, m), ρ (1/N²)
+
+    @classmethod
+    def integrand(cls, model, point, ref, par):
+        total = 0
+        for k in range(len(model.feet)):
+            moment = point.foot_moment[:, k]
+            origin, fy = point.foot_origin[:, k], point.foot_force[VERTICAL_AXIS, k]
+            rotation = ca.reshape(point.foot_rotation[:, k], 3, 3).T  # row-major → ground←body
+            # F_y·(c − o) with the CoP c on the floor (y = 0): F_y·c = (M_z, 0, −M_x)
+            loaded_arm = ca.vertcat(moment[2], 0, -moment[0]) - fy * origin
+            error = ca.mtimes(rotation.T, loaded_arm) - fy * ref[4 * k:4 * k + 3]
+            total = total + ref[4 * k + 3] * ca.sumsqr(error)
+        return par[0] * total
+
+    def parameters(self, ctx):
+        return np.array([self.weight])
+
+    def reference(self, ctx, times):
+        model = ctx.model
+        q = ctx.reference(times)[0]
+        origins, rotations = body_frames(model, q)
+        columns = []
+        for side in model.feet:
+            measured = ctx.trial.ground_reaction(side, times)
+            b = model.body_id(model.foot_body(side))
+            loaded = measured.force[:, VERTICAL_AXIS] > COP_MIN_LOAD_N
+            arm = np.where(loaded[:, None], measured.cop, 0.0) - origins[:, b]
+            in_foot = np.einsum("kji,kj->ki", rotations[:, b], arm)  # Rᵀ·(c − o)
+            rho = np.where(loaded, 1.0 / np.where(loaded, measured.force[:, VERTICAL_AXIS], 1.0) ** 2, 0.0)
+            columns += [np.where(loaded[:, None], in_foot, 0.0), rho[:, None]]
+        return np.hstack(columns)
+
+    @classmethod
+    def from_spec(cls, spec, build):
+        return cls(float(spec["weight"])) if spec["weight"] else None
+
+
+# ---- effort -------------------------------------------------------------------------------------------------
+KFM_RULE = "kfm_rule"
+KFM_RULE_REFERENCE_NM = 100.0  # N·m: paper 004's f_fe = (100 N·m / peak KFM)²
+
+
+@dataclass(frozen=True)
+class Effort(Goal):
+    """``weight·factor_a·e_a²`` for every actuator a (excitation e, dimensionless). ``factors`` maps actuator name
+    → a number or ``"kfm_rule"``: ``(100 N·m / peak KFM)²`` with the trial's peak external knee flexion moment
+    (N·m, paper 004)."""
+
+    weight: float = 10.0
+    factors: dict = field(default_factory=dict)
+
+    key: ClassVar[str] = "effort"
+    needs: ClassVar[tuple[str, ...]] = ("e",)
+    schema: ClassVar[dict] = {
+        "type": "object", "additionalProperties": False, "default": {},
+        "description": "weight·factor_a·e_a² for every actuator a (excitation e in [−1, 1])",
+        "properties": {
+            "weight": {"type": "number", "minimum": 0, "default": 10.0, "description": "effort weight for every "
+                       "actuator"},
+            "factors": {"type": "object", "default": {}, "propertyNames": {"minLength": 1},
+                        "description": "actuator pattern → factor multiplying the weight (default 1); "
+                                       "\"kfm_rule\" = (100 N·m / peak external knee flexion moment in N·m)²",
+                        "additionalProperties": {"anyOf": [
+                            {"type": "number", "minimum": 0, "description": "factor"},
+                            {"const": KFM_RULE, "description": "(100 N·m / peak KFM in N·m)², paper 004"}]}}}}
+
+    @property
+    def uses_kfm_rule(self) -> bool:
+        return KFM_RULE in self.factors.values()
+
+    @classmethod
+    def parameter_count(cls, model):
+        return len(model.actuators)
+
+    @classmethod
+    def integrand(cls, model, point, ref, par):
+        return ca.dot(par, point.e ** 2)
+
+    def parameters(self, ctx):
+        if self.uses_kfm_rule and not (ctx.kfm_peak_nm is not None and ctx.kfm_peak_nm > 0):
+            raise ctx.error("goals.effort.factors", f"the trial's peak external knee flexion moment is "
+                            f"{ctx.kfm_peak_nm:.3g} N·m; the kfm_rule needs a positive peak")
+        weights = []
+        for a in ctx.model.actuators:
+            factor = self.factors.get(a.name, 1.0)
+            if factor == KFM_RULE:
+                factor = (KFM_RULE_REFERENCE_NM / ctx.kfm_peak_nm) ** 2
+            weights.append(self.weight * float(factor))
+        return np.asarray(weights)
+
+    @classmethod
+    def from_spec(cls, spec, build):
+        factors = {build.placeholders(f"goals.effort.factors.{k}", k): (v if v == KFM_RULE else float(v))
+                   for k, v in spec["factors"].items()}
+        return cls(weight=float(spec["weight"]), factors=factors)
+
+    def resolve(self, coordinates, actuators):
+        return replace(self, factors=actuators.expand_map(self.factors, "goals.effort.factors"))
+
+    def describe(self):
+        factors = ", ".join(f"{k} × {v if isinstance(v, str) else format(v, 'g')}" for k, v in self.factors.items())
+        return f"effort (weight {self.weight:g}{'; ' + factors if factors else ''})"
+
+
+
+#: every goal, in the order their integrands are summed (the YAML schema's ``goals`` section lists them)
+GOALS: tuple[type[Goal], ...] = (CoordinateTracking, GrfTracking, CopTracking, Effort)
+
+
+def goals_schema() -> dict:
+    """The ``goals`` section of the problem-file schema, assembled from :data:`GOALS`."""
+    return {"type": "object", "description": "the cost terms, integrated over the window", "default": {},
+            "additionalProperties": False, "properties": {g.key: g.schema for g in GOALS}}
+
+
+def goals_from_spec(spec: dict, build) -> tuple[Goal, ...]:
+    """The goals of a validated, default-filled ``goals`` section, in :data:`GOALS` order (goals turned off left
+    out)."""
+    found = (g.from_spec(spec[g.key], build) for g in GOALS)
+    return tuple(g for g in found if g is not None)
+
+
+def integrand_sizes(model, goal_types) -> tuple[list[int], list[int]]:
+    """(reference sizes, parameter sizes) per goal type on ``model``."""
+    return [g.reference_count(model) for g in goal_types], [g.parameter_count(model) for g in goal_types]
+
+
+def split(vector, sizes):
+    """``vector`` (SX) cut into consecutive pieces of ``sizes``."""
+    return ca.vertsplit(vector, np.cumsum([0, *sizes]).tolist()) if sizes else []
+
+
+__all__ = ["Point", "GoalContext", "Goal", "TrackingGroup", "CoordinateTracking", "GrfTracking", "CopTracking",
+           "Effort", "GOALS", "goals_schema", "goals_from_spec", "COP_MIN_LOAD_N"]

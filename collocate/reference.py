@@ -1,0 +1,82 @@
+"""The trial as a reference for a model: filtered kinematics, the :class:`~collocate.mechanics.Motion`, the measured
+wrenches, the trial's inverse dynamics and its knee moments — one function each, for every caller (the
+collocation formulation, its solution, the baseline, the report, the demo).
+
+Each function takes a trial (:class:`~collocate.data.Trial`), a model, times (s) and a small
+:class:`~collocate.data.processing.FilterSpec` (never a whole problem). Everything is in the OpenSim ground frame; q in rad (hinges) and m (slides), generalized
+forces in N·m and N, knee moments external (+ varus, + flexion) in N·m.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+
+from .conventions import SIDES
+from .data import Table
+from .data import processing as proc
+from .data.processing import FilterSpec
+from .mechanics import Motion, foot_wrenches, knee_moments_of
+from .model import Model
+
+
+def opensim_prefiltered(trial, cutoff_hz: float):
+    """A copy of ``trial`` whose coordinates are filtered the OpenSim way (to be splined without a filter)."""
+    table = trial.coordinates
+    data = proc.opensim_lowpass(table.time, table.data, cutoff_hz, table.source)
+    filtered = Table(table.time, table.labels, data, table.in_degrees, dict(table.header), table.name, table.source)
+    return dataclasses.replace(trial, coordinates=filtered)
+
+
+def trial_kinematics(trial, model: Model, times, spec: FilterSpec = FilterSpec()):
+    """q, q̇, q̈ (each len(times) × model.n; rad or m, per s, per s²) of the model's coordinates from the trial;
+    coordinates the trial lacks are 0."""
+    cutoff = spec.cutoff_hz
+    if spec.kind == "opensim" and cutoff is not None:
+        trial, cutoff = opensim_prefiltered(trial, cutoff), None
+    present = [c for c in model.coordinate_names if c in trial.coordinate_names]
+    kin = trial.kinematics(times, present, cutoff_hz=cutoff, order=spec.order)
+    out = [np.zeros((len(times), model.n)) for _ in range(3)]
+    for k, name in enumerate(present):
+        i = model.coordinate_index(name)
+        out[0][:, i], out[1][:, i], out[2][:, i] = kin.q[:, k], kin.qdot[:, k], kin.qddot[:, k]
+    return tuple(out)
+
+
+def trial_reactions(trial, times) -> dict:
+    """The measured ground reaction of each foot the trial has (``FootReaction`` on ``times``, ground frame)."""
+    return {side: trial.ground_reaction(side, times) for side in SIDES if side in trial.feet}
+
+
+def trial_motion(model: Model, trial, times, spec: FilterSpec = FilterSpec(), side: str = "right",
+                 belt_velocity=None) -> Motion:
+    """The trial as a :class:`~collocate.mechanics.Motion` on the model's coordinates (absent ones 0), with the
+    measured ground reactions; ``side`` is the affected leg, ``belt_velocity`` (3,) m/s the walking surface's."""
+    q, qd, qdd = trial_kinematics(trial, model, times, spec)
+    return Motion(np.asarray(times, float), model.coordinate_names, q, trial_reactions(trial, times), side, qd, qdd,
+                  None if belt_velocity is None else np.asarray(belt_velocity, float))
+
+
+def measured_wrenches(trial, times) -> dict:
+    """Measured ground reactions as wrenches on each foot's calcaneus (``calcn_<s>`` → (len(times), 6): moment
+    about the ground origin N·m, force N; ground frame): force at the CoP plus free moment, zero while unloaded."""
+    return foot_wrenches(trial_reactions(trial, times))
+
+
+def measured_foot_forces(trial, model: Model, times) -> np.ndarray:
+    """(len(times), 3, nfeet) measured ground reaction forces (N, ground frame) of the model's feet."""
+    return np.stack([trial.ground_reaction(side, times).force for side in model.feet], axis=2)
+
+
+def trial_inverse_dynamics(model: Model, trial, times, spec: FilterSpec = FilterSpec()) -> np.ndarray:
+    """Generalized forces (len(times) × n; N·m / N) of the trial's motion with its measured ground reactions."""
+    q, qd, qdd = trial_kinematics(trial, model, times, spec)
+    return model.inverse_dynamics(q, qd, qdd, measured_wrenches(trial, times))
+
+
+def trial_knee_moments(model: Model, trial, times, spec: FilterSpec, side: str, generalized_forces=None) -> dict:
+    """External KAM and KFM (N·m, ``{"kam", "kfm"}``) of ``side`` from the trial's inverse dynamics at ``times``
+    (computed, or given as ``generalized_forces``, len(times) × n); see :func:`mechanics.knee_moments_of`."""
+    tau = trial_inverse_dynamics(model, trial, times, spec) if generalized_forces is None else generalized_forces
+    return knee_moments_of(model, tau, trial_motion(model, trial, times, spec, side), side)

@@ -1,0 +1,145 @@
+"""Collocation schemes as objects (Moco's ``CasOCTrapezoidal`` / ``CasOCHermiteSimpson`` of one transcription):
+where the collocation points lie, how the cost integral is weighted, the defects that tie the points together,
+and how states between points are interpolated. The transcription, the independent consistency check and the
+Hermite–Simpson warm start all ask the scheme; none repeats its formulas.
+
+Per interval of length h between mesh points k and k+1 (midpoint m for Hermite–Simpson):
+
+* trapezoidal: (q₊ − q)/h = (u + u₊)/2, (u₊ − u)/h = (a + a₊)/2; cost by the trapezoidal rule;
+* Hermite–Simpson (separated form): q_m = (q + q₊)/2 + h/8·(u − u₊), u_m = (u + u₊)/2 + h/8·(a − a₊),
+  (q₊ − q)/h = (u + 4u_m + u₊)/6, (u₊ − u)/h = (a + 4a_m + a₊)/6, e_m = (e + e₊)/2; cost by Simpson's rule.
+
+Times in s; q in rad/m, u = q̇, a = q̈, e excitations. Defects are divided by the u and a scales (per coordinate).
+"""
+
+from __future__ import annotations
+
+import casadi as ca
+import numpy as np
+
+
+def hermite_midpoint(x0, x1, d0, d1, h):
+    """Value at the midpoint of a cubic Hermite segment with end values x0, x1 and slopes d0, d1 over length h
+    (NumPy arrays or CasADi expressions)."""
+    return 0.5 * (x0 + x1) + h / 8.0 * (d0 - d1)
+
+
+def midpoint_states(times, q, u, a, e):
+    """States halfway between consecutive points (times (s), q, u, a, e with one row per point): cubic Hermite
+    for q (slope u) and u (slope a), linear for a and e. Returns (times, q, u, a, e) at the midpoints."""
+    h = np.diff(times)[:, None]
+    qm = hermite_midpoint(q[:-1], q[1:], u[:-1], u[1:], h)
+    um = hermite_midpoint(u[:-1], u[1:], a[:-1], a[1:], h)
+    return 0.5 * (times[:-1] + times[1:]), qm, um, 0.5 * (a[:-1] + a[1:]), 0.5 * (e[:-1] + e[1:])
+
+
+class Scheme:
+    """One transcription scheme. Subclasses define the collocation points, the quadrature and the defects."""
+
+    name: str = ""
+    points_per_interval: int = 1  # collocation points per mesh interval, the interval's end excluded
+
+    def collocation_times(self, start: float, end: float, intervals: int) -> np.ndarray:
+        """Times (s) of the collocation points over [start, end] with ``intervals`` equal mesh intervals."""
+        return np.linspace(start, end, self.points_per_interval * intervals + 1)
+
+    def mesh_indices(self, points: int) -> np.ndarray:
+        """Indices of the mesh points among ``points`` collocation points."""
+        return np.arange(0, points, self.points_per_interval)
+
+    def quadrature_weights(self, times: np.ndarray) -> np.ndarray:
+        """Weights w with ∫ L dt ≈ Σ w_i L(t_i) over the collocation points ``times`` (s)."""
+        raise NotImplementedError
+
+    def defects(self, X, scale, n: int, na: int, times: np.ndarray) -> tuple[list, list]:
+        """Scaled defects (a list of CasADi column vectors) and a name per row, from the scaled variables ``X``
+        (one column [q, u, a, e]/scale per collocation point) and the per-point ``scale`` (nx,)."""
+        raise NotImplementedError
+
+    def __repr__(self) -> str:
+        return f"{type(self).__name__}()"
+
+
+def _unscaled(X, scale, n: int):
+    s = ca.DM(scale)
+    Xu = X * ca.repmat(s, 1, X.shape[1])
+    return Xu[:n, :], Xu[n:2 * n, :], Xu[2 * n:3 * n, :], Xu[3 * n:, :], s[n:2 * n], s[2 * n:3 * n]
+
+
+class Trapezoidal(Scheme):
+    """Trapezoidal collocation: one point per mesh point, second order."""
+
+    name = "trapezoidal"
+    points_per_interval = 1
+
+    def quadrature_weights(self, times):
+        w = np.zeros(times.size)
+        h = np.diff(times)
+        w[:-1] += h / 2
+        w[1:] += h / 2
+        return w
+
+    def defects(self, X, scale, n, na, times):
+        Q, U, A, _, su, sa = _unscaled(X, scale, n)
+        K = X.shape[1] - 1
+        hq = ca.repmat(ca.DM(np.diff(times)).T, n, 1)
+        dq = ((Q[:, 1:] - Q[:, :-1]) / hq - (U[:, 1:] + U[:, :-1]) / 2) / ca.repmat(su, 1, K)
+        du = ((U[:, 1:] - U[:, :-1]) / hq - (A[:, 1:] + A[:, :-1]) / 2) / ca.repmat(sa, 1, K)
+        names = [f"defect_{v}[{i}]@{k}" for v in ("q", "u") for k in range(K) for i in range(n)]
+        return [ca.vec(dq), ca.vec(du)], names
+
+
+class HermiteSimpson(Scheme):
+    """Hermite–Simpson collocation (separated form): mesh points and interval midpoints, fourth order."""
+
+    name = "hermite-simpson"
+    points_per_interval = 2
+
+    def quadrature_weights(self, times):
+        w = np.zeros(times.size)
+        h = times[2::2] - times[:-2:2]
+        w[:-2:2] += h / 6
+        w[1::2] += 4 * h / 6
+        w[2::2] += h / 6
+        return w
+
+    def defects(self, X, scale, n, na, times):
+        Q, U, A, E, su, sa = _unscaled(X, scale, n)
+        K = (X.shape[1] - 1) // 2
+        k0, km, k1 = slice(0, -2, 2), slice(1, None, 2), slice(2, None, 2)
+        h = ca.repmat(ca.DM(times[2::2] - times[:-2:2]).T, n, 1)
+        q0, qm, q1 = Q[:, k0], Q[:, km], Q[:, k1]
+        u0, um, u1 = U[:, k0], U[:, km], U[:, k1]
+        a0, am, a1 = A[:, k0], A[:, km], A[:, k1]
+        su_k, sa_k = ca.repmat(su, 1, K), ca.repmat(sa, 1, K)
+        mid_q = (qm - hermite_midpoint(q0, q1, u0, u1, h)) / h / su_k
+        mid_u = (um - hermite_midpoint(u0, u1, a0, a1, h)) / h / sa_k
+        dq = ((q1 - q0) / h - (u0 + 4 * um + u1) / 6) / su_k
+        du = ((u1 - u0) / h - (a0 + 4 * am + a1) / 6) / sa_k
+        mid_e = E[:, km] - (E[:, k0] + E[:, k1]) / 2
+        parts = [mid_q, mid_u, dq, du, mid_e]
+        labels = ["midpoint_q", "midpoint_u", "defect_q", "defect_u", "midpoint_e"]
+        names = [f"{lab}[{i}]@{k}" for lab, p in zip(labels, parts) for k in range(K) for i in range(p.shape[0])]
+        return [ca.vec(p) for p in parts], names
+
+    @staticmethod
+    def interleave(mesh_values: dict, midpoint_values: dict) -> dict:
+        """Per variable, the rows of mesh points and midpoints interleaved (mesh, mid, mesh, …, mesh)."""
+        out = {}
+        for name, mesh in mesh_values.items():
+            full = np.empty((2 * mesh.shape[0] - 1, mesh.shape[1]))
+            full[0::2], full[1::2] = mesh, midpoint_values[name]
+            out[name] = full
+        return out
+
+
+TRAPEZOIDAL, HERMITE_SIMPSON = Trapezoidal(), HermiteSimpson()
+SCHEMES = {s.name: s for s in (TRAPEZOIDAL, HERMITE_SIMPSON)}
+
+
+def scheme(name: str) -> Scheme:
+    """The scheme called ``name`` (``"trapezoidal"`` or ``"hermite-simpson"``)."""
+    try:
+        return SCHEMES[name]
+    except KeyError:
+        raise ValueError(f"unknown transcription {name!r}; expected one of {', '.join(SCHEMES)}") from None
