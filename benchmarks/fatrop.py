@@ -33,7 +33,7 @@ from solve import GUPTA, QUICK, affected_side, overrides  # noqa: E402
 
 
 def stagewise(tr):
-    """The FATROP form of a trapezoidal :class:`~collocate.transcription.Transcription`: nlp dict, bounds, guess,
+    """The FATROP form of a trapezoidal :class:`~collocate.formulations.transcription.Transcription`: nlp dict, bounds, guess,
     ``to_x(z)`` mapping a solution back to collocate's layout, and the number of constraints."""
     n, na = tr.n, tr.na
     nx, nw = 3 * n + na, n + na
@@ -88,9 +88,9 @@ def stagewise(tr):
 
 
 def run(name: str, compile_kernels: bool, threads: int) -> dict:
-    from collocate.collocation import build
-    from collocate.ipopt import IPOPT_DEFAULTS, run_ipopt
-    from collocate.problem_file import load_problem
+    from collocate.formulations.collocation import build
+    from collocate.formulations.ipopt import IPOPT_DEFAULTS, run_ipopt
+    from collocate.problem.file import load_problem
 
     problem = load_problem(GUPTA, overrides(name, "trapezoidal") + [f"participant.affected_side={affected_side(name)}"])
     setup = build(problem, parallel="thread", threads=threads, compile_kernels=compile_kernels)

@@ -69,7 +69,7 @@ def run_one(name: str, scheme: str, compile_kernels: bool = False, extra=()) -> 
     """Solve one trial and scheme in this process; the figures of one benchmark row. ``extra``: further
     ``--set`` overrides of the problem file."""
     from collocate.api import solve
-    from collocate.problem_file import load_problem
+    from collocate.problem.file import load_problem
 
     problem = load_problem(GUPTA, overrides(name, scheme) + [f"participant.affected_side={affected_side(name)}",
                                                               *extra])
@@ -84,7 +84,7 @@ def run_one(name: str, scheme: str, compile_kernels: bool = False, extra=()) -> 
 
 def meets_paper_result(row: dict) -> bool:
     """Paper 004's outcome on this trial: both KAM peaks below the trial's, neither KFM peak more than 5 % above."""
-    from collocate.solution import paper_outcome
+    from collocate.formulations.solution import paper_outcome
 
     return paper_outcome(row)["met"]
 

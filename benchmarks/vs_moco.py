@@ -75,7 +75,7 @@ def _run_moco(command: str, cfg: dict, workdir: Path, tag: str, limit_s: float |
 def comparison_model(name: str, workdir: Path) -> tuple[Path, dict]:
     """The trial's comparison .osim (written once per trial) and what moco_side reported about it."""
     from collocate import load_model
-    from collocate.osim_import import import_osim
+    from collocate.osim.importer import import_osim
 
     path, info = workdir / f"{name}.osim", workdir / f"{name}.prepare.json"
     if path.exists() and info.exists():
@@ -149,10 +149,10 @@ def compare_one(name: str, scheme: str, workdir: Path, threads: int = 2, moco_he
                 moco_sparsity: str | None = None, compile_kernels: bool = False,
                 moco_mode: str = "explicit", moco_limit_s: float | None = None) -> dict:
     """Solve one trial and scheme on both sides; one table row."""
-    from collocate import mechanics
+    from collocate.analysis import mechanics
     from collocate.api import solve
     from collocate.conventions import GRAVITY
-    from collocate.problem_file import load_problem
+    from collocate.problem.file import load_problem
 
     model_path, prep = comparison_model(name, workdir)
     problem = load_problem(_problem_file(name, workdir), problem_overrides(name, scheme, model_path, affected_side(name)))

@@ -15,7 +15,7 @@ from .errors import CollocateError, DataError, ModelError, ProblemError
 
 #: public name -> the module that defines it; imported on first use, so that `collocate --version` and the
 #: command line's help do not import casadi and mujoco
-_LAZY = {"load_model": "model", "Model": "model", "load_problem": "problem_file", "build": "api", "solve": "api"}
+_LAZY = {"load_model": "model", "Model": "model", "load_problem": "problem", "build": "api", "solve": "api"}
 
 
 def __getattr__(name):

@@ -5,9 +5,9 @@ from __future__ import annotations
 
 import os
 
-from . import collocation
-from .problem import Problem
-from .problem_file import load_problem
+from .formulations import collocation
+from .problem.description import Problem
+from .problem.file import load_problem
 
 
 def _problem(problem, overrides) -> Problem:
@@ -17,13 +17,13 @@ def _problem(problem, overrides) -> Problem:
 def build(problem, overrides=(), **options) -> collocation.CollocationProblem:
     """``collocate.build``: a :class:`Problem` or a problem file (path, with optional ``--set``-style
     ``overrides``) resolved against its model and trial and transcribed; print it, then ``.solve(output_dir)``.
-    ``options``: those of :func:`collocate.collocation.build`."""
+    ``options``: those of :func:`collocate.formulations.collocation.build`."""
     return collocation.build(_problem(problem, overrides), **options)
 
 
 def solve(problem, output_dir: str | os.PathLike | None = None, overrides=(), *, verbose: bool = True,
           warm_start: bool = True, profile: bool = False, **options):
     """``collocate.solve``: :func:`build`, then solve; outputs go to ``output_dir`` when given. Returns the
-    :class:`~collocate.solution.Solution`."""
+    :class:`~collocate.formulations.solution.Solution`."""
     built = collocation.build(_problem(problem, overrides), verbose=verbose, **options)
     return built.solve(output_dir, verbose=verbose, warm_start=warm_start, profile=profile)

@@ -10,7 +10,7 @@
    no residual actuators; its states are the synthetic "IK" and its contact forces the synthetic "GRF", written
    as OpenSim files (``synthetic_ik.mot`` in degrees, ``synthetic_grf.mot`` + ``synthetic_grf_external_loads.xml``).
 3. **KAM problem** (:func:`write_problem`): ``problems/gupta2022_kam_reduction.yaml``'s goals and bounds on the
-   synthetic files (``demo_problem.yaml``), solved with :func:`collocate.solve.solve` into ``kam/``.
+   synthetic files (``demo_problem.yaml``), solved with :func:`collocate.solve` into ``kam/``.
 4. **Headline** (:func:`headline`): KAM and KFM peaks before → after, solve time.
 
 No file of ``../shared`` is read. Units: s, m, rad (degrees only in the YAML curves and the IK file), N, N·m;
@@ -29,22 +29,23 @@ from pathlib import Path
 import numpy as np
 import yaml
 
-from . import collocation
-from .bounds import CoordinateBound
+from .formulations import collocation
+from .problem.bounds import CoordinateBound
 from .conventions import GRAVITY
 from .data import Table, grf_table, write_external_loads, write_storage
-from .goals import CoordinateTracking, Effort, GoalContext, TrackingGroup
-from .ipopt import run_ipopt
-from .mechanics import body_points, motion_from_states
-from .model import Model, load_model
-from .problem_file import load_problem
-from .schemes import TRAPEZOIDAL
-from .transcription import TrackingOCP, transcribe
+from .problem.goals import CoordinateTracking, Effort, GoalContext, TrackingGroup
+from .formulations.ipopt import run_ipopt
+from .analysis.mechanics import body_points, motion_from_states
+from .model.model import Model, load_model
+from .problem.file import load_problem
+from .formulations.schemes import TRAPEZOIDAL
+from .formulations.transcription import TrackingOCP, transcribe
 
-PACKAGE = Path(__file__).resolve().parent
-NORMATIVE_FILE = PACKAGE / "demo_data" / "normative_gait.yaml"
-MODEL_FILE = PACKAGE.parent / "models" / "gait3d.xml"
-GUPTA_PROBLEM = PACKAGE.parent / "problems" / "gupta2022_kam_reduction.yaml"
+#: the demo's package data (in a source checkout, links to models/gait3d.xml and problems/…; copies in a wheel)
+DEMO_DATA = Path(__file__).resolve().parent / "demo_data"
+NORMATIVE_FILE = DEMO_DATA / "normative_gait.yaml"
+MODEL_FILE = DEMO_DATA / "gait3d.xml"
+GUPTA_PROBLEM = DEMO_DATA / "gupta2022_kam_reduction.yaml"
 PENETRATION_M = 0.022  # m: depth of the lowest contact sphere below the floor in the normative motion (mean
 # vertical contact force over the cycle ≈ body weight with the Falisse 2019 spheres)
 SYNTHESIS_MARGIN_S = 0.10  # s: the synthesis spans right heel strike − margin … right toe-off + margin

@@ -1,4 +1,4 @@
-"""The trial as a reference for a model: filtered kinematics, the :class:`~collocate.mechanics.Motion`, the measured
+"""The trial as a reference for a model: filtered kinematics, the :class:`~collocate.analysis.mechanics.Motion`, the measured
 wrenches, the trial's inverse dynamics and its knee moments — one function each, for every caller (the
 collocation formulation, its solution, the baseline, the report, the demo).
 
@@ -17,8 +17,8 @@ from .conventions import SIDES
 from .data import Table
 from .data import processing as proc
 from .data.processing import FilterSpec
-from .mechanics import Motion, foot_wrenches, knee_moments_of
-from .model import Model
+from .analysis.mechanics import Motion, foot_wrenches, knee_moments_of
+from .model.model import Model
 
 
 def opensim_prefiltered(trial, cutoff_hz: float):
@@ -51,7 +51,7 @@ def trial_reactions(trial, times) -> dict:
 
 def trial_motion(model: Model, trial, times, spec: FilterSpec = FilterSpec(), side: str = "right",
                  belt_velocity=None) -> Motion:
-    """The trial as a :class:`~collocate.mechanics.Motion` on the model's coordinates (absent ones 0), with the
+    """The trial as a :class:`~collocate.analysis.mechanics.Motion` on the model's coordinates (absent ones 0), with the
     measured ground reactions; ``side`` is the affected leg, ``belt_velocity`` (3,) m/s the walking surface's."""
     q, qd, qdd = trial_kinematics(trial, model, times, spec)
     return Motion(np.asarray(times, float), model.coordinate_names, q, trial_reactions(trial, times), side, qd, qdd,

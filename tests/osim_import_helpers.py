@@ -1,6 +1,6 @@
 """Test helpers for the .osim importer: an IK-file reader (numpy only), MuJoCo evaluation of an imported model
 (directly on the compiled arrays, independent of collocate's model layer; only the exact coupling splines stored in the MJCF are
-evaluated by collocate.couplings.PiecewiseCubic) and the OpenSim oracle script."""
+evaluated by collocate.model.couplings.PiecewiseCubic) and the OpenSim oracle script."""
 
 from __future__ import annotations
 
@@ -9,7 +9,7 @@ from pathlib import Path
 import mujoco
 import numpy as np
 
-from collocate.couplings import SPLINE_PREFIX, PiecewiseCubic
+from collocate.model.couplings import SPLINE_PREFIX, PiecewiseCubic
 
 # (model, IK file) per dataset, relative to shared/data
 DATASETS = {

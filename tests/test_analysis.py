@@ -10,8 +10,8 @@ import mujoco
 import numpy as np
 import pytest
 
-from collocate import analysis as A
-from collocate import mechanics as M
+from collocate.analysis import summaries as A
+from collocate.analysis import mechanics as M
 from collocate import load_model
 from collocate.data import FootReaction
 
@@ -352,7 +352,7 @@ def walk_summaries(model):
 
 
 def test_each_figure_is_a_png(walk_summaries, tmp_path):
-    from collocate import figures as F
+    from collocate.analysis import figures as F
 
     percent = np.linspace(0, 100, 101)
     hump = np.sin(np.pi * percent / 100) ** 2

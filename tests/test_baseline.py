@@ -20,7 +20,7 @@ import pytest
 from collocate.cli import main
 from collocate.data import DataWarning, Table, read_storage, write_storage
 from collocate.data.trial import read_coordinates
-from collocate.osim_import import import_osim
+from collocate.osim.importer import import_osim
 
 GRAVITY = 9.80665  # m/s²
 RCNL_CYCLE_START_S = 2.235  # the one-cycle files' t = 0 in Trial12_Gait_IK_results_filtered.mot (matched exactly)

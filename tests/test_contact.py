@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 import collocate
-from collocate.contact import ContactSphere, sphere_contact
+from collocate.model.contact import ContactSphere, sphere_contact
 
 from .conftest import MODELS
 

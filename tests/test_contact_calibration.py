@@ -1,4 +1,4 @@
-"""Contact calibration (collocate.contact_calibration): sphere offsets fitted to vertical GRF under fixed kinematics.
+"""Contact calibration (collocate.model.contact_calibration): sphere offsets fitted to vertical GRF under fixed kinematics.
 
 References: forces "measured" on a model whose spheres were moved by known offsets (computed by the model's own
 contact function, not by the fitting code), MuJoCo's mj_kinematics for the moved geoms, and the real RCNL trial.
@@ -10,7 +10,7 @@ import mujoco
 import numpy as np
 import pytest
 
-from collocate.contact_calibration import fit_sphere_offsets, with_sphere_offsets
+from collocate.model.contact_calibration import fit_sphere_offsets, with_sphere_offsets
 from collocate.errors import ModelError
 from collocate.model import load_model
 
@@ -109,9 +109,9 @@ def test_calibrated_model_shares_the_compiled_kernels(gait3d):
     """Sphere centres are a kernel input, not constants: a calibrated model's per-point kernels serialize exactly
     as the generic model's (one compile serves every calibration), and the generic model's residual fed the moved
     centres equals the moved model's own residual (its MJCF geoms)."""
-    from collocate.goals import CoordinateTracking, Effort
-    from collocate.kernels import kernel_key
-    from collocate.transcription import derivative_kernels, point_kernel
+    from collocate.problem.goals import CoordinateTracking, Effort
+    from collocate.model.kernels import kernel_key
+    from collocate.formulations.transcription import derivative_kernels, point_kernel
 
     goals = (CoordinateTracking, Effort)
     moved = with_sphere_offsets(gait3d, {"contact_r_s1": (0.01, 0.02, -0.004), "contact_l_s6": (-0.02, 0.01, 0.0)})

@@ -1,4 +1,4 @@
-"""Exact coupling splines (collocate.couplings.PiecewiseCubic): the truncated-power form reproduces OpenSim's
+"""Exact coupling splines (collocate.model.couplings.PiecewiseCubic): the truncated-power form reproduces OpenSim's
 spline functions and their derivatives, survives the MJCF round trip, and drives the model's kinematics."""
 
 from __future__ import annotations
@@ -7,7 +7,7 @@ import casadi as ca
 import numpy as np
 import pytest
 
-from collocate.couplings import PiecewiseCubic
+from collocate.model.couplings import PiecewiseCubic
 from collocate.osim.functions import affine, piecewise_linear, simm_spline
 
 KNOTS = np.array([-2.0944, -1.75, -1.2, -0.7, -0.3, 0.0, 0.1745])
@@ -54,7 +54,7 @@ def test_imported_spline_coupling_drives_the_model(shared_data, tmp_path):
     import mujoco
 
     from collocate import load_model
-    from collocate.osim_import import import_osim
+    from collocate.osim.importer import import_osim
 
     report = import_osim(shared_data / "gait2392_subject01/models/subject01_simbody.osim")
     assert report.quartic_errors["knee_r_translation1"] > 1e-4 and report.fit_errors["knee_r_translation1"][1] < 1e-12

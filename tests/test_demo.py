@@ -23,7 +23,7 @@ import pytest
 
 from collocate import demo
 from collocate.data import load_trial
-from collocate.problem_file import load_problem
+from collocate.problem.file import load_problem
 from collocate.reference import trial_inverse_dynamics
 from collocate.conventions import GRAVITY
 

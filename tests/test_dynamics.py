@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 import collocate
-from collocate import dynamics
+from collocate.model import dynamics
 from collocate.model import point_load
 
 from .conftest import MODELS

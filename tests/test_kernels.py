@@ -5,7 +5,7 @@ from __future__ import annotations
 import casadi as ca
 import numpy as np
 
-from collocate import kernels
+from collocate.model import kernels
 
 
 def _small_function():

@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from collocate import cli
-from collocate.osim_import import import_osim
+from collocate.osim.importer import import_osim
 from tests.osim_import_helpers import DATASETS, MjEvaluator
 
 METHOD_COORDINATES = {"pelvis_tilt", "pelvis_list", "pelvis_rotation", "pelvis_tx", "pelvis_ty", "pelvis_tz",

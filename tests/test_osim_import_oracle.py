@@ -12,7 +12,7 @@ import mujoco
 import numpy as np
 import pytest
 
-from collocate.osim_import import import_osim
+from collocate.osim.importer import import_osim
 from tests.opensim_oracle import requires_opensim, run_opensim
 from tests.osim_import_helpers import DATASETS, ORACLE_SCRIPT, MjEvaluator, read_ik, without_knee_frontal
 

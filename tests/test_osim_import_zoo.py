@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from collocate.errors import ModelError
-from collocate.osim_import import import_osim
+from collocate.osim.importer import import_osim
 from tests.opensim_oracle import requires_opensim, run_opensim
 from tests.osim_import_helpers import ORACLE_SCRIPT, MjEvaluator
 

@@ -15,10 +15,10 @@ from jsonschema import Draft202012Validator
 from collocate import ProblemError, load_model
 from collocate.cli import main
 from collocate.data import Table, grf_table, write_storage
-from collocate.goals import Effort, TrackingGroup
+from collocate.problem.goals import Effort, TrackingGroup
 from collocate.problem import Problem, Window, problem_hash, problem_to_dict
-from collocate.problem_file import check_against_trial, load_problem, load_problem_trial, resolve
-from collocate.contact_calibration import MAX_HORIZONTAL_OFFSET_M, MAX_VERTICAL_OFFSET_M, REGULARIZATION
+from collocate.problem.file import check_against_trial, load_problem, load_problem_trial, resolve
+from collocate.model.contact_calibration import MAX_HORIZONTAL_OFFSET_M, MAX_VERTICAL_OFFSET_M, REGULARIZATION
 
 from .conftest import MODELS, ROOT
 from .data_helpers import threshold_events

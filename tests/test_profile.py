@@ -1,10 +1,10 @@
-"""collocate.profile: Ipopt's timing table read back from a real Ipopt log, and the formatted profile."""
+"""collocate.formulations.profile: Ipopt's timing table read back from a real Ipopt log, and the formatted profile."""
 
 from __future__ import annotations
 
 import casadi as ca
 
-from collocate.profile import build_profile, format_profile, ipopt_timing
+from collocate.formulations.profile import build_profile, format_profile, ipopt_timing
 
 
 def _rosenbrock(log):

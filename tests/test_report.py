@@ -62,7 +62,7 @@ class Page(HTMLParser):
 @pytest.fixture(scope="session")
 def solved(tmp_path_factory, shared_data):
     """Two solve output folders (stances 0 and 1 of the trial), each solved once."""
-    from collocate.problem_file import load_problem
+    from collocate.problem.file import load_problem
     from collocate.api import solve
 
     root = tmp_path_factory.mktemp("report")
@@ -209,8 +209,8 @@ def test_self_contained_without_machine_paths(report, solved):
 
 def test_stick_figure_fallback_without_opengl(solved, monkeypatch):
     """With no usable OpenGL backend the animation falls back to matplotlib and says why."""
-    from collocate.animation import animate
-    from collocate.report import load_result
+    from collocate.analysis.animation import animate
+    from collocate.analysis.report import load_result
 
     monkeypatch.setenv("MUJOCO_GL", "no-such-backend")
     result = load_result(solved[0])

@@ -12,12 +12,12 @@ import mujoco
 import numpy as np
 import pytest
 
-from collocate import mechanics
+from collocate.analysis import mechanics
 from collocate.api import solve
-from collocate.collocation import build
+from collocate.formulations.collocation import build
 from collocate.data import read_storage
 from collocate.model import load_model
-from collocate.problem_file import load_problem
+from collocate.problem.file import load_problem
 from collocate.reference import trial_kinematics
 
 from .conftest import ROOT

@@ -6,7 +6,7 @@ import casadi as ca
 import numpy as np
 import pytest
 
-from collocate.schemes import scheme
+from collocate.formulations.schemes import scheme
 
 
 @pytest.mark.parametrize("name,degree", [("trapezoidal", 1), ("hermite-simpson", 3)])

@@ -5,8 +5,8 @@ from __future__ import annotations
 
 import warnings
 
-from ..baseline import (FilterSpec, baseline_inverse_dynamics, load_baseline_model, parse_belt_velocity, stance_lines,
-                        write_outputs)
+from ..analysis.baseline import (FilterSpec, baseline_inverse_dynamics, load_baseline_model, parse_belt_velocity,
+                                 stance_lines, write_outputs)
 from ..data import DataWarning, load_trial
 from ..errors import display_path
 

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from ..errors import display_path
-from ..osim_import import import_osim, write_mjcf
+from ..osim.importer import import_osim, write_mjcf
 
 HELP = "convert an OpenSim .osim model to a collocate MJCF (same kinematics and inertia, torque actuators)"
 

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from ..report import write_reports
+from ..analysis.report import write_reports
 
 HELP = "write a self-contained HTML report (peaks, steps, lever arms, figures, animation) of solve output folders"
 

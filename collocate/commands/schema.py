@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import json
 
-from ..problem_schema import SCHEMA
+from ..problem.schema import SCHEMA
 
 HELP = "Print the JSON Schema of problem files (YAML), for editors and validators."
 

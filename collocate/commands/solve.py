@@ -5,8 +5,8 @@ from __future__ import annotations
 from pathlib import Path
 
 from ..api import solve
-from ..collocation import DEFAULT_THREADS
-from ..problem_file import load_problem
+from ..formulations.collocation import DEFAULT_THREADS
+from ..problem.file import load_problem
 
 HELP = "solve a problem file (YAML) by direct collocation and write states, controls, GRF, knee moments, summary"
 

@@ -21,7 +21,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..couplings import PiecewiseCubic
+from ..model.couplings import PiecewiseCubic
 from .functions import (
     Function,
     QuarticFit,

@@ -8,7 +8,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.spatial.transform import Rotation
 
-from ..couplings import SPLINE_PREFIX
+from ..model.couplings import SPLINE_PREFIX
 
 GROUND_QUAT = "0.7071067811865476 0.7071067811865476 0 0"  # +90° about world X: ground Y → world Z
 _GROUND_TO_WORLD = Rotation.from_quat([0.7071067811865476, 0, 0, 0.7071067811865476]).as_matrix()

@@ -6,8 +6,8 @@ implicit mode), excitations e ∈ [−1, 1]. At every collocation point the inve
 foot–ground contact forces equals the actuator torques, τ_ID(q, u, a) = B·diag(F_opt)·e, with unactuated rows
 (the six pelvis coordinates) equal to zero: no residual actuators.
 
-The scheme (:mod:`collocate.schemes`) places the points, weights the cost and defines the defects; the goals
-(:mod:`collocate.goals`) give the cost integrand; the path bounds (:mod:`collocate.bounds`) narrow the boxes.
+The scheme (:mod:`collocate.formulations.schemes`) places the points, weights the cost and defines the defects; the goals
+(:mod:`collocate.problem.goals`) give the cost integrand; the path bounds (:mod:`collocate.problem.bounds`) narrow the boxes.
 
 Scaling: variables are divided by per-coordinate scales (q: 1 rad or 1 m; u, a: from the reference motion);
 defects are divided by the u/a scales, dynamics rows by body weight (slides), the optimal force (actuated rows)
@@ -24,11 +24,11 @@ from dataclasses import dataclass, field
 import casadi as ca
 import numpy as np
 
-from .bounds import BoundContext, PathBound
-from .conventions import GRAVITY
-from .goals import Goal, GoalContext, Point, integrand_sizes, split
-from .kernels import compiled_lazily
-from .model import Model
+from ..problem.bounds import BoundContext, PathBound
+from ..conventions import GRAVITY
+from ..problem.goals import Goal, GoalContext, Point, integrand_sizes, split
+from ..model.kernels import compiled_lazily
+from ..model.model import Model
 from .schemes import Scheme
 
 UNACTUATED_MOMENT_SCALE = 100.0  # N·m, scale of unactuated rotational residual rows
@@ -167,7 +167,7 @@ def kernel_parameters(ocp: TrackingOCP, scale: np.ndarray) -> np.ndarray:
     depends on the model and the goal types only, and a compiled kernel serves every problem on that model):
     variable scales (nx), dynamics row scales (n), the floor velocity (3, m/s, ground frame), the body weight (N),
     the contact sphere centres (3 x nsphere, m, body frames, column by column: a calibrated model shares its
-    kernels with the uncalibrated one), then each goal's :meth:`~collocate.goals.Goal.parameters`."""
+    kernels with the uncalibrated one), then each goal's :meth:`~collocate.problem.goals.Goal.parameters`."""
     model = ocp.model
     return np.concatenate([scale, _row_scales(model, ocp.mass_kg), ocp.floor_velocity, [ocp.mass_kg * GRAVITY],
                            model.sphere_positions.ravel(order="F"),
@@ -194,9 +194,9 @@ def point_kernel(model: Model, goal_types: tuple = ()) -> ca.Function:
         par, np.cumsum([0, nx, n, 3, 1, 3 * ns, sum(par_sizes)]).tolist())
     x = xs * scale
     q, u, a, e = x[:n], x[n:2 * n], x[2 * n:3 * n], x[3 * n:]
-    tau, force, moment, origin, rotation = model.point_dynamics_function(q, u, a, v_floor, ca.reshape(spheres, 3, ns))
+    tau, force, moment = model.point_dynamics_function(q, u, a, v_floor, ca.reshape(spheres, 3, ns))
     rows = (tau - ca.mtimes(ca.DM(_actuation_matrix(model)), e)) / row_scale
-    point = Point(q, u, a, e, force, moment, origin, rotation, body_weight)
+    point = Point(q, u, a, e, force, moment, body_weight)
     terms = [g.integrand(model, point, r, p)
              for g, r, p in zip(goal_types, split(ref, ref_sizes), split(goal_par, par_sizes))]
     return ca.Function("point", [xs, ref, par], [rows, *terms], ["x", "ref", "par"],
@@ -250,7 +250,7 @@ def transcribe(ocp: TrackingOCP, parallel: str = "serial", threads: int = 1,
     """Build the NLP with hand-assembled exact derivatives: the constraint Jacobian is block-diagonal in the
     per-point dynamics plus the constant defect rows; the Lagrangian Hessian is block-diagonal per point.
     ``parallel``: how per-point kernels are mapped over the points ('serial', or 'thread' with ``threads``);
-    ``compile_kernels``: evaluate the per-point derivative kernels as compiled C (:mod:`collocate.kernels`)."""
+    ``compile_kernels``: evaluate the per-point derivative kernels as compiled C (:mod:`collocate.model.kernels`)."""
     t_start = time.perf_counter()
     model, scheme = ocp.model, ocp.scheme
     n, na = model.n, len(model.actuators)

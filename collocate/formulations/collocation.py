@@ -5,7 +5,7 @@ and trial, transcribed, inspectable, then solved.
 chooses the window and mesh, calibrates the contact when asked, computes the trial's reference quantities (its
 inverse dynamics, knee moments and pelvis residuals), binds the goals and bounds to them and transcribes the
 tracking OCP. The :class:`CollocationProblem` it returns prints its sizes, goals and bounds (``print(built)``);
-:meth:`CollocationProblem.solve` runs Ipopt and writes the outputs (:mod:`collocate.solution`).
+:meth:`CollocationProblem.solve` runs Ipopt and writes the outputs (:mod:`collocate.formulations.solution`).
 
 A formulation is anything with this shape (docs/architecture.md): ``build(problem) -> built`` with
 ``built.describe()`` and ``built.solve(output_dir) -> Solution``.
@@ -21,18 +21,18 @@ from pathlib import Path
 
 import numpy as np
 
-from . import mechanics
-from .bounds import BoundContext
-from .consistency import describe_trial_residuals, trial_residuals
-from .contact_calibration import fit_sphere_offsets, with_sphere_offsets
-from .conventions import GRAVITY
-from .goals import GoalContext
+from ..analysis import mechanics
+from ..problem.bounds import BoundContext
+from ..analysis.consistency import describe_trial_residuals, trial_residuals
+from ..model.contact_calibration import fit_sphere_offsets, with_sphere_offsets
+from ..conventions import GRAVITY
+from ..problem.goals import GoalContext
 from .ipopt import peak_memory_mb, run_ipopt
-from .model import Model
-from .problem import Problem
-from .problem_file import check_against_trial, load_problem_model, load_problem_trial, problem_error, resolve
+from ..model.model import Model
+from ..problem.description import Problem
+from ..problem.file import check_against_trial, load_problem_model, load_problem_trial, problem_error, resolve
 from .profile import build_profile, format_profile
-from .reference import measured_foot_forces, trial_inverse_dynamics, trial_kinematics, trial_knee_moments, trial_motion
+from ..reference import measured_foot_forces, trial_inverse_dynamics, trial_kinematics, trial_knee_moments, trial_motion
 from .schemes import HERMITE_SIMPSON, TRAPEZOIDAL, HermiteSimpson, midpoint_states, scheme
 from .solution import Solution, write_outputs
 from .transcription import Transcription, TrackingOCP, transcribe
@@ -132,7 +132,7 @@ def build(problem: Problem, *, parallel: str = "thread", threads: int = DEFAULT_
           compile_kernels: bool = False, verbose: bool = False) -> CollocationProblem:
     """Resolve ``problem`` against its model and trial and transcribe it (see the module docstring).
     ``parallel``/``threads``: how the per-point kernels are mapped over the points; ``compile_kernels``: evaluate
-    them as compiled C, built once per model and cached (:mod:`collocate.kernels`); ``verbose``: print
+    them as compiled C, built once per model and cached (:mod:`collocate.model.kernels`); ``verbose``: print
     :meth:`CollocationProblem.describe`."""
     t0 = time.perf_counter()
     model = load_problem_model(problem)
@@ -183,7 +183,7 @@ def _check_goal_needs(problem: Problem, model: Model) -> None:
 
 def calibrate_contact(problem: Problem, model: Model, trial, times, floor_velocity):
     """(calibrated model, ContactCalibration): the spheres fitted to the trial's IK and vertical GRF at ``times``
-    (s), the floor moving at ``floor_velocity`` (3,) m/s (:mod:`collocate.contact_calibration`)."""
+    (s), the floor moving at ``floor_velocity`` (3,) m/s (:mod:`collocate.model.contact_calibration`)."""
     q, qd, _ = trial_kinematics(trial, model, times, problem.filter)
     horizontal, vertical = problem.calibration_max_offset_m
     calibration = fit_sphere_offsets(model, q, qd, measured_foot_forces(trial, model, times),

@@ -1,7 +1,7 @@
 """Problem files: YAML → :class:`~collocate.problem.Problem` in three stages (see ``docs/problem-files.md``).
 
 1. :func:`load_problem` — parse (line numbers from ``yaml.compose`` marks), apply ``--set`` overrides, validate
-   against :data:`~collocate.problem_schema.SCHEMA`, resolve paths relative to the problem file, fill defaults.
+   against :data:`~collocate.problem.schema.SCHEMA`, resolve paths relative to the problem file, fill defaults.
 2. :func:`resolve` — expand coordinate / actuator patterns against a model and check them.
 3. :func:`check_against_trial` — check the mesh and the window against the trial data.
 
@@ -23,15 +23,15 @@ import yaml
 from jsonschema import Draft202012Validator
 
 from .bounds import CoordinateBound, KneeFlexionMomentCeiling
-from .conventions import SIDE_SUFFIX
-from .data import load_trial, parse_mapping
-from .data.processing import FilterSpec
-from .errors import DataError, ProblemError, display_path
+from ..conventions import SIDE_SUFFIX
+from ..data import load_trial, parse_mapping
+from ..data.processing import FilterSpec
+from ..errors import DataError, ProblemError, display_path
 from .goals import goals_from_spec
-from .model import Model, load_model
-from .osim_import import import_osim
-from .problem import Problem, Window
-from .problem_schema import PLACEHOLDERS, SCHEMA, SOLVER_KEYS
+from ..model.model import Model, load_model
+from ..osim.importer import import_osim
+from .description import Problem, Window
+from .schema import PLACEHOLDERS, SCHEMA, SOLVER_KEYS
 
 MODEL_SUFFIXES = (".xml", ".osim")
 _VALIDATOR = Draft202012Validator(SCHEMA)

@@ -1,6 +1,6 @@
 """The JSON Schema (draft 2020-12) of problem files: the one place that lists every key, its type, units and default.
 
-:func:`collocate.problem_file.load_problem` validates against it and fills its ``default`` values;
+:func:`collocate.problem.file.load_problem` validates against it and fills its ``default`` values;
 ``collocate schema`` prints it for editors (e.g. the YAML language server's ``# yaml-language-server: $schema=``).
 Field names carry their units (``_s``, ``_kg``, ``_m``, ``_deg``, ``_hz``, ``_n``); ``lower``/``upper`` without a
 suffix are in model units (rad for hinges, m for slides). See ``docs/problem-files.md``.

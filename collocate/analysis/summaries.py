@@ -1,7 +1,7 @@
 """Post-hoc gait analyses (docs/method.md §3, defined in docs/analysis.md), the same code for a trial and a
 solution: peak changes, critical coordinates, step parameters, foot progression angle, GRF lever arms, and the
-summaries of one trial and of a participant. The mechanics they stand on (the :class:`~collocate.mechanics.Motion`,
-events, landmarks, knee moments) are in :mod:`collocate.mechanics`. Frames and units as there: OpenSim ground frame,
+summaries of one trial and of a participant. The mechanics they stand on (the :class:`~collocate.analysis.mechanics.Motion`,
+events, landmarks, knee moments) are in :mod:`collocate.analysis.mechanics`. Frames and units as there: OpenSim ground frame,
 rad / m, N, N·m.
 """
 
@@ -11,14 +11,14 @@ import math
 
 import numpy as np
 
-from .conventions import DEFAULT_EVENT_THRESHOLD_N as DEFAULT_THRESHOLD_N
-from .conventions import SIDE_SUFFIX, UP
-from .data.trial import is_translational
-from .errors import DataError
+from ..conventions import DEFAULT_EVENT_THRESHOLD_N as DEFAULT_THRESHOLD_N
+from ..conventions import SIDE_SUFFIX, UP
+from ..data.trial import is_translational
+from ..errors import DataError
 from .mechanics import (Motion, ankle_centre, belt_velocity, body_points, external_knee_moments, heel_strikes,
                         horizontal, knee_centre, lateral_direction, peaks, per_kg, percent_bw_ht,
                         progression_direction, side_sign, stance)
-from .model import Model
+from ..model.model import Model
 
 STANCE_POINTS = 101  # samples of a curve over 0–100 % stance
 

@@ -18,11 +18,11 @@ from typing import Iterable
 import mujoco
 import numpy as np
 
-from .errors import ModelError
-from .osim import contact as contact_mod
-from .osim.joints import Coordinate, Coupling, Frame, MjBody, MjJoint, body_fixed_xyz, build_body, parse_coordinates
-from .osim.mjcf_writer import Actuator, write_mjcf_text
-from .osim.osimxml import OsimXml
+from ..errors import ModelError
+from . import contact as contact_mod
+from .joints import Coordinate, Coupling, Frame, MjBody, MjJoint, body_fixed_xyz, build_body, parse_coordinates
+from .mjcf_writer import Actuator, write_mjcf_text
+from .osimxml import OsimXml
 
 #: coordinates locked by default (regular expressions): arms, wrists, hands and the mtp joints (method.md §1)
 DEFAULT_LOCK_PATTERNS = (r"arm_(flex|add|rot)_[rl]", r"elbow_flex_[rl]", r"pro_sup_[rl]", r"wrist_\w+_[rl]",

@@ -21,13 +21,13 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .conventions import DEFAULT_EVENT_THRESHOLD_N as DEFAULT_THRESHOLD_N
-from .conventions import GRAVITY, SIDE_SUFFIX, SIDES, UP, side_sign
-from .data.grf import cop_from_moment
-from .data.processing import detect_events, spline_derivatives
-from .data.trial import FootReaction
-from .errors import DataError, ModelError
-from .model import Model, point_load
+from ..conventions import DEFAULT_EVENT_THRESHOLD_N as DEFAULT_THRESHOLD_N
+from ..conventions import GRAVITY, SIDE_SUFFIX, SIDES, UP, side_sign
+from ..data.grf import cop_from_moment
+from ..data.processing import detect_events, spline_derivatives
+from ..data.trial import FootReaction
+from ..errors import DataError, ModelError
+from ..model.model import Model, point_load
 
 # ---- the input -----------------------------------------------------------------------------------------
 @dataclass(frozen=True)

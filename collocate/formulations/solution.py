@@ -20,14 +20,15 @@ import casadi as ca
 import mujoco
 import numpy as np
 
-from . import __version__, analysis, mechanics
-from .consistency import consistency_check
-from .conventions import GRAVITY
-from .data import Table, grf_table, write_external_loads, write_storage
-from .errors import CollocateError
-from .goals import COP_MIN_LOAD_N
-from .problem import problem_hash, problem_to_dict
-from .reference import trial_knee_moments, trial_motion
+from .. import __version__
+from ..analysis import summaries as analysis, mechanics
+from ..analysis.consistency import consistency_check
+from ..conventions import GRAVITY
+from ..data import Table, grf_table, write_external_loads, write_storage
+from ..errors import CollocateError
+from ..problem.goals import COP_MIN_LOAD_N
+from ..problem.description import problem_hash, problem_to_dict
+from ..reference import trial_knee_moments, trial_motion
 
 MESH_LABEL = "mesh"
 
@@ -53,7 +54,7 @@ class Solution:
     solve_seconds: float
     peak_memory_mb: float
     violated: list = field(default_factory=list)
-    profile: dict = field(default_factory=dict)  # where the time went (collocate.profile.build_profile)
+    profile: dict = field(default_factory=dict)  # where the time went (collocate.formulations.profile.build_profile)
     _memo: dict = field(default_factory=dict, repr=False, compare=False)  # derived tables, computed once
 
     def _once(self, key: str, compute):
@@ -89,7 +90,7 @@ class Solution:
         return self.transcription.ocp.floor_velocity
 
     def motion(self):
-        """The solution as an :class:`~collocate.analysis.Motion` with the contact model's ground reactions."""
+        """The solution as an :class:`~collocate.analysis.mechanics.Motion` with the contact model's ground reactions."""
         return self._once("motion", lambda: mechanics.motion_from_states(
             self.model, self.times, self.q, self.u, self.setup.problem.affected_side, self.a, self.floor_velocity))
 
@@ -180,7 +181,7 @@ def paper_outcome(peaks: dict) -> dict:
 def grf_fit(simulated, measured, body_weight_n: float) -> dict:
     """RMS differences of one foot's ground reaction, simulated vs measured (:class:`FootReaction` s on the same
     times, OpenSim ground frame, Y up): vertical and horizontal force (% body weight), CoP horizontal distance (mm;
-    points where both loads exceed :data:`~collocate.goals.COP_MIN_LOAD_N`, nan if none)."""
+    points where both loads exceed :data:`~collocate.problem.goals.COP_MIN_LOAD_N`, nan if none)."""
     difference = simulated.force - measured.force
     loaded = (simulated.force[:, 1] > COP_MIN_LOAD_N) & (measured.force[:, 1] > COP_MIN_LOAD_N)
     cop = (simulated.cop - measured.cop)[loaded][:, [0, 2]]
@@ -220,7 +221,7 @@ def write_outputs(solution: Solution, out: Path) -> None:
 def write_reproduction(solution: Solution, out: Path) -> dict:
     """Write what reproduces the solve's analyses without the problem file: ``model.xml`` (the MJCF),
     ``problem.json`` (:func:`~collocate.problem.problem_to_dict`), and the trial over the window on the solution's
-    times (``trial_states.sto``, ``trial_grf.mot``); return :func:`collocate.analysis.summarize` of the trial
+    times (``trial_states.sto``, ``trial_grf.mot``); return :func:`collocate.analysis.summaries.summarize` of the trial
     (pre) vs the solution (post), or ``{"error": ...}`` when the window lacks a gait event it needs."""
     model, problem = solution.model, solution.setup.problem
     if model.xml is not None:

@@ -1,4 +1,4 @@
-"""The problem description (Moco-style: a plain description; :mod:`collocate.transcription` transcribes it).
+"""The problem description (Moco-style: a plain description; :mod:`collocate.formulations.transcription` transcribes it).
 
 A :class:`Problem` is what a YAML problem file resolves to (see ``docs/problem-files.md``). Paths are absolute
 after resolution; angles are in rad; times in s; weights are dimensionless multipliers of SI squared errors.
@@ -13,8 +13,8 @@ import os
 from dataclasses import asdict, dataclass, field
 
 from .bounds import CoordinateBound, KneeFlexionMomentCeiling, PathBound
-from .conventions import other_side
-from .data.processing import FilterSpec
+from ..conventions import other_side
+from ..data.processing import FilterSpec
 from .goals import Goal
 
 
@@ -47,13 +47,13 @@ class Problem:
     window: Window = Window()
     mesh_interval_s: float = 0.01
     transcription: str = "trapezoidal"
-    goals: tuple[Goal, ...] = ()  # the cost terms (collocate.goals), summed in this order
+    goals: tuple[Goal, ...] = ()  # the cost terms (collocate.problem.goals), summed in this order
     # contact_calibration: fit the spheres' body-frame positions to the trial (not in paper 004; see
-    # collocate.contact_calibration); largest moves (m) along/across the foot and normal to the sole
+    # collocate.model.contact_calibration); largest moves (m) along/across the foot and normal to the sole
     calibrate_contact: bool = False
     calibration_max_offset_m: tuple[float, float] = (0.03, 0.04)  # (horizontal, vertical)
     calibration_regularization: float = 3e-4  # λ per (offset / 1 cm)², pulling each sphere to its generic place
-    bounds: tuple[PathBound, ...] = ()  # CoordinateBound and KneeFlexionMomentCeiling objects (collocate.bounds)
+    bounds: tuple[PathBound, ...] = ()  # CoordinateBound and KneeFlexionMomentCeiling objects (collocate.problem.bounds)
     zero_initial_excitations: tuple[str, ...] = ()  # actuators whose initial-guess excitation is 0
     initial_states: str = "data"  # "data": q from IK, q̇ from a smooth fit
     initial_excitations: str = "inverse_dynamics"  # "inverse_dynamics": ID torque / optimal force; or "zero"

@@ -4,7 +4,7 @@ Two renderers draw the same frames (docs/report.md):
 
 * ``"mujoco"``: MuJoCo's offscreen renderer (the model's own capsules and contact spheres; pre translucent
   blue, post orange, the floor grey). OpenGL contexts can crash a process, so the frames are rendered in a
-  child process (``python -m collocate.animation SPEC OUT``) with ``MUJOCO_GL=egl`` unless ``MUJOCO_GL`` is set.
+  child process (``python -m collocate.analysis.animation SPEC OUT``) with ``MUJOCO_GL=egl`` unless ``MUJOCO_GL`` is set.
 * ``"matplotlib"``: a stick figure (each body origin joined to its parent's) drawn with matplotlib, for machines
   where no OpenGL context can be made.
 
@@ -133,7 +133,7 @@ def render_mujoco(spec: dict, timeout_s: float = 300.0) -> tuple[list, str]:
         spec_path, out_path = os.path.join(tmp, "spec.npz"), os.path.join(tmp, "frames.npz")
         np.savez(spec_path, **{k: np.asarray(v) for k, v in spec.items()})
         try:
-            done = subprocess.run([sys.executable, "-m", "collocate.animation", spec_path, out_path], env=env,
+            done = subprocess.run([sys.executable, "-m", "collocate.analysis.animation", spec_path, out_path], env=env,
                                   capture_output=True, text=True, timeout=timeout_s)
         except subprocess.TimeoutExpired:
             raise RuntimeError(f"MuJoCo rendering took longer than {timeout_s:g} s") from None
@@ -284,7 +284,7 @@ def to_gif(images: list, frame_ms: int) -> bytes:
 
 
 def animate(model, pre, post, side: str, renderer: str = "auto", frames: int = FRAMES) -> Animation:
-    """Animated GIF of ``pre`` and ``post`` (:class:`~collocate.mechanics.Motion`) overlaid, sagittal | frontal,
+    """Animated GIF of ``pre`` and ``post`` (:class:`~collocate.analysis.mechanics.Motion`) overlaid, sagittal | frontal,
     with each foot's GRF arrow. ``renderer``: "auto" (MuJoCo, else the matplotlib stick figure), "mujoco"
     (raise RuntimeError when it cannot render) or "matplotlib"."""
     if renderer not in ("auto", "mujoco", "matplotlib"):
@@ -312,7 +312,7 @@ def animate(model, pre, post, side: str, renderer: str = "auto", frames: int = F
 
 
 def _main(argv) -> int:
-    """``python -m collocate.animation SPEC.npz OUT.npz``: render the MuJoCo frames of a spec."""
+    """``python -m collocate.analysis.animation SPEC.npz OUT.npz``: render the MuJoCo frames of a spec."""
     spec_path, out_path = argv
     with np.load(spec_path, allow_pickle=False) as saved:
         spec = {k: saved[k] for k in saved.files}

@@ -25,7 +25,7 @@ from xml.etree import ElementTree
 import casadi as ca
 import numpy as np
 
-from .errors import ModelError
+from ..errors import ModelError
 from .model import Model, load_model
 
 #: defaults of the problem file's ``contact_calibration`` section

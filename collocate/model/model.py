@@ -4,7 +4,7 @@ couplings, actuators, bodies, sites, contact spheres), plus CasADi functions of 
 Conventions (``docs/mjcf-conventions.md``): inputs and outputs are in the OpenSim **ground** frame (Y up) —
 the frame of the fixed body named ``ground`` when the model has one, else MuJoCo's world frame. Coordinates
 are the independent hinge (rad) and slide (m) joints, in MuJoCo joint order; coupled (dependent) joints follow
-from them by their couplings (``polycoef`` polynomials, or the exact splines of :mod:`collocate.couplings`).
+from them by their couplings (``polycoef`` polynomials, or the exact splines of :mod:`collocate.model.couplings`).
 
 Like ``mjModel`` / ``pinocchio.Model``, a Model is a description: CasADi functions are built from it on
 first use and cached; the numeric evaluations keep no state between calls.
@@ -23,9 +23,9 @@ import numpy as np
 
 from . import dynamics
 from .contact import ContactSphere, sphere_contact
-from .conventions import FOOT_BODY, SIDES
+from ..conventions import SIDES
 from .couplings import SPLINE_PREFIX, Coupling, PiecewiseCubic
-from .errors import ModelError
+from ..errors import ModelError
 from .spatial import clean, quat_to_mat
 
 CONTACT_PREFIX = "contact_"
@@ -234,23 +234,15 @@ class Model:
     def point_dynamics_function(self) -> ca.Function:
         """Everything a collocation point needs from one forward pass, at (q, q̇, q̈, v_floor, spheres):
         ``tau`` as :attr:`dynamics_residual_function`; per foot (columns in the order of :attr:`feet`, ground
-        frame) the total contact force ``foot_force`` (3 x nfeet, N), its moment about the ground origin
-        ``foot_moment`` (3 x nfeet, N·m), and the foot body's origin ``foot_origin`` (3 x nfeet, m) and rotation
-        ``foot_rotation`` (9 x nfeet, ground←body, row-major). ``spheres``: the sphere centres (3 x nsphere, m, body
-        frames; :attr:`sphere_positions` for the model's own), so that one function serves every calibration."""
+        frame) the total contact force ``foot_force`` (3 x nfeet, N) and its moment about the ground origin
+        ``foot_moment`` (3 x nfeet, N·m). ``spheres``: the sphere centres (3 x nsphere, m, body frames;
+        :attr:`sphere_positions` for the model's own), so that one function serves every calibration."""
         q, qd, qdd, v_floor = self._symbols_with_floor()
         spheres = ca.SX.sym("spheres", 3, len(self.contact_spheres))
         outputs = ca.cse(list(self._point_dynamics(q, qd, qdd, v_floor, spheres)))  # shared subexpressions once
         return ca.Function("point_dynamics", [q, qd, qdd, v_floor, spheres], outputs,
                            ["q", "qd", "qdd", "v_floor", "spheres"],
-                           ["tau", "foot_force", "foot_moment", "foot_origin", "foot_rotation"])
-
-    def foot_body(self, side: str) -> str:
-        """The body that carries ``side``'s ground reaction: ``calcn_<s>`` when the model has it, else the body of
-        that foot's first contact sphere."""
-        if FOOT_BODY[side] in self.body_names:
-            return FOOT_BODY[side]
-        return next(s.body for s, foot in zip(self.contact_spheres, self.sphere_feet) if foot == side)
+                           ["tau", "foot_force", "foot_moment"])
 
     @property
     def sphere_positions(self) -> np.ndarray:
@@ -281,19 +273,13 @@ class Model:
             n, f = external.get(b, (0, 0))
             external[b] = (n + ca.cross(point, force), f + force)
         tau = self.project(q, dynamics.inverse_dynamics(self._mj, qpos, qvel, qacc, external))
-        R_g = ca.DM(self.ground_rotation).T
-        forces, moments, origins, rotations = [], [], [], []
+        forces, moments = [], []
         for side in self.feet:
             mine = [(f, p) for foot, (f, p) in zip(self.sphere_feet, loads) if foot == side]
             forces.append(self.rotate_to_ground(sum((f for f, _ in mine), ca.SX.zeros(3))))
             moments.append(sum((ca.cross(self.to_ground(p), self.rotate_to_ground(f)) for f, p in mine),
                                ca.SX.zeros(3)))
-            b = self.body_id(self.foot_body(side))
-            origins.append(self.to_ground(tp.p[b]))
-            rotations.append(ca.reshape(ca.mtimes(R_g, tp.R[b]).T, 9, 1))
-        empty = ca.SX(3, 0)
-        return (tau, *(ca.horzcat(*x) if x else empty for x in (forces, moments, origins)),
-                ca.horzcat(*rotations) if rotations else ca.SX(9, 0))
+        return (tau, *(ca.horzcat(*x) if x else ca.SX(3, 0) for x in (forces, moments)))
 
     @functools.cached_property
     def expansion_function(self) -> ca.Function:

@@ -2,7 +2,7 @@
 kind, linear algebra and the rest of Ipopt, per iteration — ``collocate solve --profile`` and
 ``summary.json["profile"]``.
 
-Sources: the build stages timed by :func:`collocate.solve.solve`; CasADi's ``nlpsol`` statistics (wall time and
+Sources: the build stages timed by :func:`collocate.solve`; CasADi's ``nlpsol`` statistics (wall time and
 calls of each NLP function: objective, gradient, constraints, Jacobian, Hessian of the Lagrangian); Ipopt's own
 ``print_timing_statistics`` table, read back from its log (linear-system factorization, back-solves, …).
 All times are wall-clock seconds.

@@ -23,10 +23,9 @@ from typing import ClassVar
 import casadi as ca
 import numpy as np
 
-from .conventions import VERTICAL_AXIS
-from .mechanics import body_frames
+from ..conventions import VERTICAL_AXIS
 
-#: N: the CoP of a foot is tracked (and compared, :func:`collocate.solution.grf_fit`) where its measured vertical
+#: N: the CoP of a foot is tracked (and compared, :func:`collocate.formulations.solution.grf_fit`) where its measured vertical
 #: force exceeds this
 COP_MIN_LOAD_N = 100.0
 
@@ -35,8 +34,7 @@ COP_MIN_LOAD_N = 100.0
 class Point:
     """The quantities of one collocation point (CasADi SX, unscaled, ground frame): ``q`` (n, rad/m), ``u`` (n,
     per s), ``a`` (n, per s²), ``e`` (na, excitations); per foot (columns in ``Model.feet`` order) the contact
-    ``foot_force`` (3 x nfeet, N), its ``foot_moment`` about the ground origin (3 x nfeet, N·m), the foot body's
-    ``foot_origin`` (3 x nfeet, m) and ``foot_rotation`` (9 x nfeet, ground←body, row-major); ``body_weight``
+    ``foot_force`` (3 x nfeet, N) and its ``foot_moment`` about the ground origin (3 x nfeet, N·m); ``body_weight``
     (N)."""
 
     q: object
@@ -45,8 +43,6 @@ class Point:
     e: object
     foot_force: object
     foot_moment: object
-    foot_origin: object
-    foot_rotation: object
     body_weight: object
 
 
@@ -99,7 +95,7 @@ class Goal:
 
     def resolve(self, coordinates, actuators) -> Goal:
         """The goal with coordinate / actuator patterns expanded (``coordinates``, ``actuators``: the resolver's
-        name expanders, see :mod:`collocate.problem_file`)."""
+        name expanders, see :mod:`collocate.problem.file`)."""
         return self
 
     def describe(self) -> str:
@@ -242,22 +238,22 @@ class GrfTracking(Goal):
 
 @dataclass(frozen=True)
 class CopTracking(Goal):
-    """weight·Σ_feet ρ·|R_simᵀ·F_y,sim·(c_sim − o_sim) − F_y,sim·R_IKᵀ·(c_meas − o_IK)|² (m²): the centre of
-    pressure of each foot in that foot's own frame (origin o, rotation R of its ``calcn``), simulated against the
-    plates' CoP in the trial's (IK) foot frame, with ρ = 1/F_y,meas² where the measured vertical force exceeds
-    :data:`COP_MIN_LOAD_N` (else 0). Multiplying by the simulated load keeps it smooth where a foot unloads; where
-    the simulated load matches the measured one it is the squared CoP distance in m². Not part of paper 004
-    (Moco users ask for it: opensim-core #3688, #3900)."""
+    """weight·Σ_feet ρ·|F_y,sim·(c_sim − c_meas)|² (m²): each foot's centre of pressure on the floor, simulated
+    against the plates', with ρ = 1/F_y,meas² where the measured vertical force exceeds :data:`COP_MIN_LOAD_N` (else
+    0). Multiplying by the simulated load keeps it smooth where a foot unloads (F_y·c follows from the foot's
+    moment: F_y·c = (M_z, 0, −M_x) on the floor y = 0); where the simulated load matches the measured one it is the
+    squared horizontal CoP distance in m², the same in the foot's frame as in the ground frame (a rotation keeps
+    lengths). Not part of paper 004 (Moco users ask for it: opensim-core #3688, #3900)."""
 
     weight: float = 0.0
 
     key: ClassVar[str] = "cop_tracking"
-    needs: ClassVar[tuple[str, ...]] = ("foot_force", "foot_moment", "foot_origin", "foot_rotation", "trial")
+    needs: ClassVar[tuple[str, ...]] = ("foot_force", "foot_moment", "trial")
     schema: ClassVar[dict] = {
         "type": "object", "additionalProperties": False, "default": {},
-        "description": "weight·Σ_feet |CoP_sim − CoP_measured|² (m², each in its foot's frame) where the measured "
-                       f"vertical force exceeds {COP_MIN_LOAD_N:g} N: track each foot's measured centre of pressure "
-                       "relative to the foot; not part of paper 004 (default off)",
+        "description": "weight·Σ_feet |CoP_sim − CoP_measured|² (m², horizontal) where the measured vertical force "
+                       f"exceeds {COP_MIN_LOAD_N:g} N: track each foot's measured centre of pressure; not part of "
+                       "paper 004 (default off)",
         "properties": {"weight": {"type": "number", "minimum": 0, "default": 0.0,
                                   "description": "CoP-tracking weight per m² (0 = off)"}}}
 
@@ -267,37 +263,29 @@ class CopTracking(Goal):
 
     @classmethod
     def reference_count(cls, model):
-        return 4 * len(model.feet)  # per foot: the measured CoP in the IK foot frame (3, m), ρ (1/N²)
+        return 3 * len(model.feet)  # per foot: the measured CoP's x and z (m, ground frame), ρ (1/N²)
 
     @classmethod
     def integrand(cls, model, point, ref, par):
         total = 0
         for k in range(len(model.feet)):
-            moment = point.foot_moment[:, k]
-            origin, fy = point.foot_origin[:, k], point.foot_force[VERTICAL_AXIS, k]
-            rotation = ca.reshape(point.foot_rotation[:, k], 3, 3).T  # row-major → ground←body
-            # F_y·(c − o) with the CoP c on the floor (y = 0): F_y·c = (M_z, 0, −M_x)
-            loaded_arm = ca.vertcat(moment[2], 0, -moment[0]) - fy * origin
-            error = ca.mtimes(rotation.T, loaded_arm) - fy * ref[4 * k:4 * k + 3]
-            total = total + ref[4 * k + 3] * ca.sumsqr(error)
+            moment, fy = point.foot_moment[:, k], point.foot_force[VERTICAL_AXIS, k]
+            cx, cz, rho = ref[3 * k], ref[3 * k + 1], ref[3 * k + 2]
+            total = total + rho * ((moment[2] - fy * cx) ** 2 + (-moment[0] - fy * cz) ** 2)
         return par[0] * total
 
     def parameters(self, ctx):
         return np.array([self.weight])
 
     def reference(self, ctx, times):
-        model = ctx.model
-        q = ctx.reference(times)[0]
-        origins, rotations = body_frames(model, q)
         columns = []
-        for side in model.feet:
+        for side in ctx.model.feet:
             measured = ctx.trial.ground_reaction(side, times)
-            b = model.body_id(model.foot_body(side))
-            loaded = measured.force[:, VERTICAL_AXIS] > COP_MIN_LOAD_N
-            arm = np.where(loaded[:, None], measured.cop, 0.0) - origins[:, b]
-            in_foot = np.einsum("kji,kj->ki", rotations[:, b], arm)  # Rᵀ·(c − o)
-            rho = np.where(loaded, 1.0 / np.where(loaded, measured.force[:, VERTICAL_AXIS], 1.0) ** 2, 0.0)
-            columns += [np.where(loaded[:, None], in_foot, 0.0), rho[:, None]]
+            fy = measured.force[:, VERTICAL_AXIS]
+            loaded = fy > COP_MIN_LOAD_N
+            cop = np.where(loaded[:, None], measured.cop, 0.0)
+            rho = np.where(loaded, 1.0 / np.where(loaded, fy, 1.0) ** 2, 0.0)
+            columns += [cop[:, [0, 2]], rho[:, None]]
         return np.hstack(columns)
 
     @classmethod

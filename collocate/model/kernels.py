@@ -21,7 +21,7 @@ from pathlib import Path
 
 import casadi as ca
 
-from .errors import CollocateError
+from ..errors import CollocateError
 
 DEFAULT_FLAGS = ("-O1", "-fPIC", "-shared")
 

@@ -3,7 +3,7 @@
 The trial's kinematics (filtered, splined) and its measured ground reactions (force at the centre of pressure
 plus free moment, on each foot's ``calcn_*`` body, ground frame) give every generalized force of the model
 (N·m for hinges, N for slides) at the IK file's own samples, and from them the external knee adduction and
-flexion moments of both legs (:mod:`collocate.mechanics`) with their first and second peaks in each complete
+flexion moments of both legs (:mod:`collocate.analysis.mechanics`) with their first and second peaks in each complete
 stance.
 
 Filtering: a :class:`~collocate.data.processing.FilterSpec`, as problem files give it (``kind="solver"``, the
@@ -21,14 +21,14 @@ from pathlib import Path
 import numpy as np
 
 from . import mechanics
-from .conventions import SIDE_SUFFIX, SIDES
-from .data import Table, write_storage
-from .data import processing as proc
-from .data.processing import FilterSpec
-from .errors import DataError, ModelError
-from .model import Model, load_model
-from .osim_import import import_osim
-from .reference import trial_inverse_dynamics, trial_motion
+from ..conventions import SIDE_SUFFIX, SIDES
+from ..data import Table, write_storage
+from ..data import processing as proc
+from ..data.processing import FilterSpec
+from ..errors import DataError, ModelError
+from ..model.model import Model, load_model
+from ..osim.importer import import_osim
+from ..reference import trial_inverse_dynamics, trial_motion
 
 
 @dataclass

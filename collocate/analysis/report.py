@@ -1,9 +1,9 @@
 """Self-contained HTML report of solve output folders, one page per participant (docs/report.md).
 
 A page holds the headline numbers, tables of the knee-moment peaks, step parameters, foot progression angle and
-GRF lever arms (one row per trial plus the participant mean ± SD of :func:`collocate.analysis.participant_table`),
-the consistent critical coordinates, the figures of :mod:`collocate.figures` (PNG), the pre-vs-post animation of
-:mod:`collocate.animation` (GIF), the resolved problem file, solver statistics and the ``mj_inverse``
+GRF lever arms (one row per trial plus the participant mean ± SD of :func:`collocate.analysis.summaries.participant_table`),
+the consistent critical coordinates, the figures of :mod:`collocate.analysis.figures` (PNG), the pre-vs-post animation of
+:mod:`collocate.analysis.animation` (GIF), the resolved problem file, solver statistics and the ``mj_inverse``
 consistency check. Every image is embedded as a ``data:`` URI; the page names output folders by their base name
 only (no machine paths). Every number taken from ``summary.json`` sits in an element with ``data-key`` (its
 dotted key), ``data-unit`` (as displayed: values of ``*_m`` keys are shown in cm) and, for participant
@@ -21,12 +21,12 @@ from pathlib import Path
 
 import numpy as np
 
-from . import analysis, figures, mechanics
+from . import summaries as analysis, figures, mechanics
 from .animation import animate
-from .conventions import SIDES
-from .data import FootReaction, read_storage
-from .errors import DataError
-from .model import load_model
+from ..conventions import SIDES
+from ..data import FootReaction, read_storage
+from ..errors import DataError
+from ..model.model import load_model
 
 SCALE = {"cm": 100.0}  # displayed unit -> factor from the stored SI value
 PEAK_COLUMNS = [(f"{m}.{p}.{k}_peak_nm", f"{m.upper()} {k} peak {p} (N·m)", "N·m")
@@ -77,7 +77,7 @@ def _need(folder: Path, name: str) -> Path:
 
 
 def motion_from_files(model, states_path: Path, grf_path: Path, side: str, belt=None) -> mechanics.Motion:
-    """A :class:`~collocate.mechanics.Motion` from a states file (``<coordinate>``, ``<coordinate>_speed``, rad/m)
+    """A :class:`~collocate.analysis.mechanics.Motion` from a states file (``<coordinate>``, ``<coordinate>_speed``, rad/m)
     and a ``ground_force_{r,l}_*`` GRF file (CoP written as 0 while unloaded is read back as nan)."""
     states, grf = read_storage(states_path), read_storage(grf_path)
     names = list(model.coordinate_names)
@@ -272,8 +272,9 @@ IPOPT_LINES = ("Number of Iterations", "Objective", "Constraint violation", "Ove
 
 
 def solver_section(results) -> str:
+    goals = dict.fromkeys(k for r in results for k in r.summary.get("objective_terms", {}))  # one column per goal
     keys = [("iterations", "iterations", ""), ("objective", "objective", ""),
-            ("objective_terms.tracking", "tracking term", ""), ("objective_terms.effort", "effort term", ""),
+            *((f"objective_terms.{k}", f"{k} term", "") for k in goals),
             ("build_seconds", "build (s)", "s"), ("solve_seconds", "solve (s)", "s"),
             ("peak_memory_mb", "peak memory (MB)", "MB"), ("transcription.variables", "variables", ""),
             ("transcription.constraints", "constraints", ""), ("transcription.intervals", "intervals", ""),

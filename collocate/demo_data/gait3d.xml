@@ -1,0 +1,1 @@
+../../models/gait3d.xml

@@ -1,0 +1,1 @@
+../../problems/gupta2022_kam_reduction.yaml

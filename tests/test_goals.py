@@ -1,0 +1,124 @@
+"""Goals (collocate.problem.goals): the centre-of-pressure tracking goal against independent references — an
+analytic case on MuJoCo's own sphere positions, and the plates' CoP in the raw GRF file after a real solve."""
+
+from __future__ import annotations
+
+import json
+
+import casadi as ca
+import mujoco
+import numpy as np
+import pytest
+
+from collocate.analysis.mechanics import motion_from_states
+from collocate.api import solve
+from collocate.data import read_storage
+from collocate.model import load_model
+from collocate.problem import load_problem
+from collocate.problem.goals import COP_MIN_LOAD_N, CopTracking, Point
+
+from .conftest import ROOT
+
+GUPTA = ROOT / "problems" / "gupta2022_kam_reduction.yaml"
+RCNL_GRF = "rcnl_knee_oa/experimental/Trial12_Gait_forces_filtered.mot"
+RCNL_CHANNEL = {"right": "2", "left": "1"}  # the Gupta problem's mapping
+TRACKING_ONLY = ["goals.effort.factors={}"]
+
+
+@pytest.fixture(scope="module")
+def gait3d():
+    return load_model(ROOT / "models" / "gait3d.xml")
+
+
+def _pressed_feet(model, frames=12):
+    """Both feet pressed 5–25 mm into the floor, ankles and subtalar joints rocking (rad, m; rad/s, m/s)."""
+    t = np.linspace(0.0, 1.0, frames)
+    q = np.zeros((frames, model.n))
+    lowest = min(model.point_function(s.body, s.position)(q[0], q[0])[0][1] - s.radius for s in model.contact_spheres)
+    q[:, model.coordinate_index("pelvis_ty")] = -float(lowest) - 0.015 - 0.010 * np.sin(2 * np.pi * 2 * t)
+    for side, phase in (("r", 0.0), ("l", 1.3)):
+        q[:, model.coordinate_index(f"ankle_angle_{side}")] = 0.12 * np.sin(2 * np.pi * 3 * t + phase)
+        q[:, model.coordinate_index(f"subtalar_angle_{side}")] = 0.10 * np.sin(2 * np.pi * 5 * t + phase)
+    return q, np.gradient(q, t, axis=0)
+
+
+def test_cop_goal_is_the_squared_cop_distance(gait3d):
+    """At states with both feet on the floor, the goal's integrand (weight 1) equals Σ_feet (F_y,sim/F_y,meas)²·
+    |c_sim − c_meas|² for a 'measured' CoP displaced by a known vector and a measured load 0.8 × the simulated one;
+    the simulated CoP is checked against one computed here from the sphere centres of MuJoCo's own mj_kinematics
+    (points of application half the indentation below the floor, as the Hunt–Crossley model puts them)."""
+    model = gait3d
+    q, qd = _pressed_feet(model)
+    motion = motion_from_states(model, np.arange(len(q)), q, qd, "right")
+    mj = model.compile_fresh()
+    data = mujoco.MjData(mj)
+    qpos = np.array(model.expansion_function.map(len(q))(q.T, qd.T, qd.T)[0]).T
+    forces, _ = model.sphere_loads(q, qd)
+    feet = np.array(model.sphere_feet)
+    shift = {"right": np.array([0.012, 0.0, -0.007]), "left": np.array([-0.02, 0.0, 0.004])}  # m
+    for k in range(len(q)):
+        data.qpos[:] = qpos[k]
+        mujoco.mj_kinematics(mj, data)
+        ref, expected = [], 0.0
+        for side in model.feet:
+            sim = motion.feet[side]
+            assert sim.force[k, 1] > 20.0  # N: the foot is loaded
+            mine = [i for i, f in enumerate(feet) if f == side]
+            centres = np.array([model.ground_rotation.T @ (data.geom_xpos[mj.geom(model.contact_spheres[i].name).id]
+                                                          - model.ground_origin) for i in mine])  # ground frame, m
+            radius = np.array([model.contact_spheres[i].radius for i in mine])
+            depth = radius - centres[:, 1]  # indentation below the floor y = 0
+            points = centres - (radius - depth / 2)[:, None] * np.array([0.0, 1.0, 0.0])  # the contact model's
+            force = forces[k, mine]  # points of application
+            moment = np.cross(points, force).sum(axis=0)
+            independent = np.array([moment[2], 0.0, -moment[0]]) / force[:, 1].sum()  # CoP on y = 0
+            assert np.linalg.norm((sim.cop[k] - independent)[[0, 2]]) < 1e-9
+            measured_load = 0.8 * sim.force[k, 1]
+            ref += [*(sim.cop[k] + shift[side])[[0, 2]], 1.0 / measured_load ** 2]
+            expected += (1 / 0.8) ** 2 * float(shift[side] @ shift[side])
+        tau, force, moment = model.point_dynamics_function(q[k], qd[k], np.zeros(model.n), np.zeros(3),
+                                                           model.sphere_positions)
+        point = Point(q[k], qd[k], None, None, force, moment, None)
+        value = float(CopTracking.integrand(model, point, ca.DM(ref), ca.DM([1.0])))
+        assert value == pytest.approx(expected, rel=1e-9)
+
+
+def _cop_rms_mm_from_files(out, data_root) -> dict:
+    """Per foot, the RMS horizontal distance (mm) between the CoP in grf.mot and the plates' CoP computed here from
+    the raw RCNL force file (channel by the problem's mapping, linear interpolation): the file gives force F, a
+    point p on the floor and the moment M about it, so CoP = p + (M_z/F_y, 0, −M_x/F_y). Where both vertical forces
+    exceed COP_MIN_LOAD_N."""
+    written, raw = read_storage(out / "grf.mot"), read_storage(data_root / RCNL_GRF)
+    out_rms = {}
+    for side, s in (("right", "r"), ("left", "l")):
+        channel = RCNL_CHANNEL[side]
+        at = lambda name: np.interp(written.time, raw.time, raw.column(name))  # noqa: E731
+        fy_plate = at(f"ground_force_{channel}_vy")
+        safe = np.where(fy_plate > COP_MIN_LOAD_N, fy_plate, 1.0)
+        plate = np.column_stack([at(f"ground_force_{channel}_px") + at(f"ground_moment_{channel}_mz") / safe,
+                                 at(f"ground_force_{channel}_pz") - at(f"ground_moment_{channel}_mx") / safe])
+        sim = np.column_stack([written.column(f"ground_force_{s}_p{a}") for a in "xz"])
+        loaded = (fy_plate > COP_MIN_LOAD_N) & (written.column(f"ground_force_{s}_vy") > COP_MIN_LOAD_N)
+        out_rms[side] = float(1000 * np.sqrt(np.mean(np.sum((sim - plate)[loaded] ** 2, axis=1))))
+    return out_rms
+
+
+@pytest.fixture(scope="module")
+def rcnl_cop(tmp_path_factory, shared_data):
+    """RCNL right stance 0, tracking only, without and with CoP tracking (weight 1e4 per m²)."""
+    results = {}
+    for name, extra in (("off", []), ("on", ["goals.cop_tracking.weight=1e4"])):
+        out = tmp_path_factory.mktemp(f"rcnl_cop_{name}")
+        solution = solve(load_problem(GUPTA, TRACKING_ONLY + extra), out, verbose=False)
+        results[name] = (solution, json.loads((out / "summary.json").read_text()), out)
+    return results
+
+
+def test_cop_tracking_brings_the_cop_closer_to_the_plates(rcnl_cop, shared_data):
+    """Measured 2026-12-17: right 38.5 → 21.8 mm, left 48.6 → 19.5 mm RMS (docs/validation.md)."""
+    off, on = (_cop_rms_mm_from_files(rcnl_cop[k][2], shared_data) for k in ("off", "on"))
+    assert rcnl_cop["on"][1]["status"] == "success"
+    assert "cop_tracking" in rcnl_cop["on"][1]["objective_terms"]
+    for side in ("right", "left"):
+        assert on[side] < 0.75 * off[side], (side, off[side], on[side])
+        assert on[side] == pytest.approx(rcnl_cop["on"][1]["tracking_quality"]["cop_rms_mm"][side], rel=0.05)
