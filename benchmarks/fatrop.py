@@ -33,8 +33,8 @@ from solve import GUPTA, QUICK, affected_side, overrides  # noqa: E402
 
 
 def stagewise(tr):
-    """The FATROP form of a trapezoidal :class:`~collocate.formulations.transcription.Transcription`: nlp dict, bounds, guess,
-    ``to_x(z)`` mapping a solution back to collocate's layout, and the number of constraints."""
+    """The FATROP form of a trapezoidal :class:`~collocate.formulations.transcription.Transcription`: nlp dict, bounds,
+    guess, ``to_x(z)`` mapping a solution back to collocate's layout, and the number of constraints."""
     n, na = tr.n, tr.na
     nx, nw = 3 * n + na, n + na
     M = tr.times.size
@@ -136,9 +136,9 @@ def main(argv=None):
     parser.add_argument("--compile-kernels", action="store_true")
     parser.add_argument("--threads", type=int, default=2)
     args = parser.parse_args(argv)
-    print("trial                      Ipopt (collocate's derivatives): solve s, iterations, objective | FATROP: solve s, "
-          "iterations, objective, status | Ipopt on FATROP's NLP (CasADi's derivatives): solve s, iterations | "
-          "max joint-angle diff | ratio Ipopt/FATROP", flush=True)
+    print("trial                      Ipopt (collocate's derivatives): solve s, iterations, objective | FATROP: "
+          "solve s, iterations, objective, status | Ipopt on FATROP's NLP (CasADi's derivatives): solve s, "
+          "iterations | max joint-angle diff | ratio Ipopt/FATROP", flush=True)
     for name in args.trials.split(","):
         try:
             r = run(name, args.compile_kernels, args.threads)

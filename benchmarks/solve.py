@@ -29,7 +29,8 @@ TRIALS = {
                      "rcnl_knee_oa/experimental/Trial12_Gait_IK_results_filtered.mot",
                      "rcnl_knee_oa/experimental/Trial12_Gait_forces_filtered.mot", "2=right,1=left", 72.8, 1.70,
                      "[-1.2, 0, 0]"),
-    "gait2392_subject01": ("gait2392_subject01/models/subject01_simbody.osim", "gait2392_subject01/subject01_walk1_ik.mot",
+    "gait2392_subject01": ("gait2392_subject01/models/subject01_simbody.osim",
+                           "gait2392_subject01/subject01_walk1_ik.mot",
                            "gait2392_subject01/subject01_walk1_grf.mot", "0=right,1=left", 72.6, 1.80, "auto"),
     "rajagopal_walk": ("rajagopal_walk/moco_example3DWalking/subject_walk_scaled.osim",
                        "rajagopal_walk/moco_example3DWalking/coordinates.sto",
@@ -37,11 +38,13 @@ TRIALS = {
 }
 for trial in ("walking1", "walking2", "walking4", "walkingTO1", "walkingTO2", "walkingTO3"):
     TRIALS[f"opencap_subject4_{trial}"] = ("opencap_subject4/Models/optimized_scale_and_markers.osim",
-                                           f"opencap_subject4/IK/{trial}_ik.mot", f"opencap_subject4/ID/{trial}_grf.mot",
+                                           f"opencap_subject4/IK/{trial}_ik.mot",
+                                           f"opencap_subject4/ID/{trial}_grf.mot",
                                            "1=right,2=left", 62.6, 1.68, None)
 for trial in ("walking2", "walking3", "walking4"):
     TRIALS[f"opencap_unfiltered_{trial}"] = ("opencap_unfiltered/Models/optimized_scale_and_markers.osim",
-                                             f"opencap_unfiltered/IK/{trial}_ik.mot", f"opencap_unfiltered/ID/{trial}_grf.mot",
+                                             f"opencap_unfiltered/IK/{trial}_ik.mot",
+                                             f"opencap_unfiltered/ID/{trial}_grf.mot",
                                              "1=right,2=left", 92.9, 1.84, None)
 QUICK = ["rcnl_knee_oa", "opencap_subject4_walking1", "rajagopal_walk"]
 
@@ -139,8 +142,8 @@ def _format(row: dict) -> str:
     peaks = "  ".join(f"{name.upper()} " + "/".join(f"{v:.1f}" for v in row[f"{name}_peaks_nm"]["pre"]) + " → "
                       + "/".join(f"{v:.1f}" for v in row[f"{name}_peaks_nm"]["post"]) for name in ("kam", "kfm"))
     return (f"{row['trial']:<30} {row['scheme']:<16} {row['side']:<5} build {row['build_s']:5.1f} s  "
-            f"solve {row['solve_s']:6.1f} s  {row['iterations']:4d} it  {row['peak_memory_mb']:6.0f} MB  {row['status']}"
-            f"  {peaks} N·m  {'meets' if meets_paper_result(row) else 'misses'} paper 004's outcome")
+            f"solve {row['solve_s']:6.1f} s  {row['iterations']:4d} it  {row['peak_memory_mb']:6.0f} MB  "
+            f"{row['status']}  {peaks} N·m  {'meets' if meets_paper_result(row) else 'misses'} paper 004's outcome")
 
 
 if __name__ == "__main__":

@@ -155,7 +155,8 @@ def compare_one(name: str, scheme: str, workdir: Path, threads: int = 2, moco_he
     from collocate.problem.file import load_problem
 
     model_path, prep = comparison_model(name, workdir)
-    problem = load_problem(_problem_file(name, workdir), problem_overrides(name, scheme, model_path, affected_side(name)))
+    problem = load_problem(_problem_file(name, workdir),
+                           problem_overrides(name, scheme, model_path, affected_side(name)))
 
     # --- collocate: its own pipeline (Hermite–Simpson warm-started from trapezoidal, that time included) ---
     sol = solve(problem, verbose=False, parallel="thread", threads=threads, compile_kernels=compile_kernels)
@@ -184,7 +185,8 @@ def compare_one(name: str, scheme: str, workdir: Path, threads: int = 2, moco_he
            "reference": {"time": grid, "q": q_ref, "u": u_ref},
            "weight_q": weight_q, "weight_u": weight_u, "effort_weight": w_e,
            "effort_factors": {a.name: float(w / w_e) for a, w in zip(model.actuators, effort) if w != w_e},
-           "q_bounds": np.column_stack([lo[0, :n], hi[0, :n]]), "u_bounds": np.column_stack([lo[0, n:2 * n], hi[0, n:2 * n]]),
+           "q_bounds": np.column_stack([lo[0, :n], hi[0, :n]]),
+           "u_bounds": np.column_stack([lo[0, n:2 * n], hi[0, n:2 * n]]),
            "accel_bounds": a_bounds, "tolerance": problem.solver.get("tolerance", options.get("tol", 1e-4)),
            "constraint_tolerance": options.get("constr_viol_tol", 1e-4),
            "max_iterations": options.get("max_iter", 1000), "threads": threads, "hessian": moco_hessian,
@@ -224,7 +226,8 @@ def compare_one(name: str, scheme: str, workdir: Path, threads: int = 2, moco_he
     dyn_rows = np.abs(g[:n * sol.times.size])
     row = {"trial": name, "scheme": scheme, "side": problem.affected_side, "intervals": setup.intervals,
            "window_s": [setup.start, setup.end],
-           "collocate": {"status": sol.status, "build_s": build_s, "compiled_kernels": compile_kernels, "solve_s": sol.solve_seconds,
+           "collocate": {"status": sol.status, "build_s": build_s, "compiled_kernels": compile_kernels,
+                         "solve_s": sol.solve_seconds,
                          "iterations": sol.iterations, "objective": sol.objective, "terms": sol.terms,
                          "profile": sol.profile},
            "moco": {"status": moco["status"], "success": moco["success"], "build_s": moco_build, "solve_s": moco_solve,
@@ -283,7 +286,8 @@ def main(argv=None):
                         help="ask Moco to stop after this many seconds (its stop file); the row then says it did "
                              "not converge and its ratio is a lower bound")
     parser.add_argument("--compile-kernels", action="store_true",
-                        help="collocate with compiled per-point kernels (cached; the first build per model takes minutes)")
+                        help="collocate with compiled per-point kernels (cached; the first build per model takes "
+                             "minutes)")
     parser.add_argument("--json", action="store_true")
     args = parser.parse_args(argv)
     workdir = Path(args.workdir or tempfile.mkdtemp(prefix="vs_moco_"))

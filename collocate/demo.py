@@ -375,7 +375,8 @@ def run_demo(folder="collocate-demo", transcription: str = "trapezoidal", verbos
 
 def demo_summary(result: DemoResult) -> dict:
     """JSON-ready summary: synthesis record, KAM status, peaks (N·m) before/after, timings (s)."""
-    return {"synthesis": result.synthesis, "kam_status": "success" if result.solution.success else result.solution.status,
+    return {"synthesis": result.synthesis,
+            "kam_status": "success" if result.solution.success else result.solution.status,
             "kam_iterations": result.solution.iterations, **result.peaks(), "seconds": result.seconds}
 
 

@@ -1,10 +1,10 @@
-"""The trial as a reference for a model: filtered kinematics, the :class:`~collocate.analysis.mechanics.Motion`, the measured
-wrenches, the trial's inverse dynamics and its knee moments — one function each, for every caller (the
+"""The trial as a reference for a model: filtered kinematics, the :class:`~collocate.analysis.mechanics.Motion`, the
+measured wrenches, the trial's inverse dynamics and its knee moments — one function each, for every caller (the
 collocation formulation, its solution, the baseline, the report, the demo).
 
 Each function takes a trial (:class:`~collocate.data.Trial`), a model, times (s) and a small
-:class:`~collocate.data.processing.FilterSpec` (never a whole problem). Everything is in the OpenSim ground frame; q in rad (hinges) and m (slides), generalized
-forces in N·m and N, knee moments external (+ varus, + flexion) in N·m.
+:class:`~collocate.data.processing.FilterSpec` (never a whole problem). Everything is in the OpenSim ground frame; q in
+rad (hinges) and m (slides), generalized forces in N·m and N, knee moments external (+ varus, + flexion) in N·m.
 """
 
 from __future__ import annotations

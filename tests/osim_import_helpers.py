@@ -1,6 +1,6 @@
 """Test helpers for the .osim importer: an IK-file reader (numpy only), MuJoCo evaluation of an imported model
-(directly on the compiled arrays, independent of collocate's model layer; only the exact coupling splines stored in the MJCF are
-evaluated by collocate.model.couplings.PiecewiseCubic) and the OpenSim oracle script."""
+(directly on the compiled arrays, independent of collocate's model layer; only the exact coupling splines stored in the
+MJCF are evaluated by collocate.model.couplings.PiecewiseCubic) and the OpenSim oracle script."""
 
 from __future__ import annotations
 
@@ -106,8 +106,10 @@ class MjEvaluator:
         self._set(q)
         mujoco.mj_kinematics(self.m, self.d)
         m = self.m
-        bodies = {mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_BODY, b): self.to_ground(self.d.xpos[b]) for b in range(1, m.nbody)}
-        sites = {mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_SITE, s): self.to_ground(self.d.site_xpos[s]) for s in range(m.nsite)}
+        bodies = {mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_BODY, b): self.to_ground(self.d.xpos[b])
+                  for b in range(1, m.nbody)}
+        sites = {mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_SITE, s): self.to_ground(self.d.site_xpos[s])
+                 for s in range(m.nsite)}
         return bodies, sites
 
     def inverse_dynamics(self, q: dict, qd: dict, qdd: dict) -> dict:

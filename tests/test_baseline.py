@@ -157,7 +157,8 @@ def test_rcnl_peak_kam_matches_readme(shared_data, tmp_path, capsys):
     d = shared_data / "rcnl_knee_oa"
     code, out, err = _run(["--model", d / "models/Full_Body_Walking_Model-Post_JMP.osim",
                            "--ik", d / "TO_inputData_one_cycle/IKData/Trial12_Gait.sto",
-                           "--grf", d / "TO_inputData_one_cycle/GRFData/Trial12_Gait.sto", "--mapping", "2=right,1=left",
+                           "--grf", d / "TO_inputData_one_cycle/GRFData/Trial12_Gait.sto",
+                           "--mapping", "2=right,1=left",
                            "--mass-kg", 72.8, "--height-m", 1.70, "-o", tmp_path], capsys)
     assert code == 0, err
     stances = json.loads((tmp_path / "summary.json").read_text())["stances"]

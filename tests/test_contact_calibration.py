@@ -1,4 +1,5 @@
-"""Contact calibration (collocate.model.contact_calibration): sphere offsets fitted to vertical GRF under fixed kinematics.
+"""Contact calibration (collocate.model.contact_calibration): sphere offsets fitted to vertical GRF under
+fixed kinematics.
 
 References: forces "measured" on a model whose spheres were moved by known offsets (computed by the model's own
 contact function, not by the fitting code), MuJoCo's mj_kinematics for the moved geoms, and the real RCNL trial.

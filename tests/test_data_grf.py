@@ -87,7 +87,8 @@ def test_combined_plates_give_force_weighted_cop():
 
 def test_external_loads_mapping(shared_data):
     """DM og1 XML: FP1 -> right, FP2 and FP3 -> left (README §4); opencap XML puts both on talus_r."""
-    specs, datafile = read_external_loads(shared_data / "grand_challenge_dm/motion_analysis/DM_ngait_og1_external_loads.xml")
+    specs, datafile = read_external_loads(shared_data / "grand_challenge_dm/motion_analysis/"
+                                          "DM_ngait_og1_external_loads.xml")
     assert datafile == "DM_ngait_og1_grf.sto"
     assert mapping_from_external_loads(specs) == {"1": "right", "2": "left", "3": "left"}
     specs, _ = read_external_loads(shared_data / "opencap_subject4/ID/walking1_external_forces.xml")

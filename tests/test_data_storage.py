@@ -52,7 +52,7 @@ def test_full_path_labels_become_coordinate_names(shared_data):
     labels, values = raw_table(shared_data / "rajagopal_walk/moco_example3DWalking/coordinates.sto")
     k = labels.index("/jointset/hip_r/hip_flexion_r/value")
     np.testing.assert_array_equal(table.column("hip_flexion_r"), values[:, k])
-    assert "pelvis_tx" in table.labels and not any(l.startswith("/") for l in table.labels)
+    assert "pelvis_tx" in table.labels and not any(name.startswith("/") for name in table.labels)
 
 
 finite = st.floats(allow_nan=False, allow_infinity=False, width=64)
@@ -125,7 +125,8 @@ def test_opensim_reads_our_trc(shared_data, tmp_path):
     got = run_opensim("""
 t = opensim.TimeSeriesTableVec3(inputs["path"])
 m = t.getMatrix()
-emit({"labels": list(t.getColumnLabels()), "first": [[m.getElt(0, j)[k] for k in range(3)] for j in range(t.getNumColumns())]})
+emit({"labels": list(t.getColumnLabels()), \
+"first": [[m.getElt(0, j)[k] for k in range(3)] for j in range(t.getNumColumns())]})
 """, {"path": str(out)})
     assert got["labels"] == mk.names
     np.testing.assert_allclose(np.array(got["first"]), np.nan_to_num(mk.positions[0]), rtol=1e-12)

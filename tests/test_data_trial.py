@@ -102,7 +102,8 @@ def test_one_call_inputs_for_a_problem(shared_data):
 
 
 def test_model_mass(shared_data):
-    trial = _load(shared_data, *DATASETS[0][:2], model=shared_data / "opencap_subject4/Models/optimized_scale_and_markers.osim")
+    trial = _load(shared_data, *DATASETS[0][:2],
+                  model=shared_data / "opencap_subject4/Models/optimized_scale_and_markers.osim")
     assert trial.mass_kg == pytest.approx(62.6, abs=0.01)  # README: body-mass sum 62.6 kg
 
 

@@ -71,7 +71,8 @@ def test_model_inverse_dynamics_random_tree(seed):
 def test_model_inverse_dynamics_gait3d():
     path = MODELS / "gait3d.xml"
     model = collocate.load_model(path)
-    assert _model_vs_mj_inverse(model, lambda: mujoco.MjModel.from_xml_path(str(path)), np.random.default_rng(7)) <= 1e-9
+    assert _model_vs_mj_inverse(model, lambda: mujoco.MjModel.from_xml_path(str(path)),
+                                np.random.default_rng(7)) <= 1e-9
 
 
 def test_external_wrench_equals_jacobian_transpose_force():

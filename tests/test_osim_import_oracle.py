@@ -83,7 +83,8 @@ def test_body_origins_and_markers_match_opensim(case):
     assert max(report.max_fit_error("m"), LEVER * report.max_fit_error("rad")) <= 1e-4  # the 0.1 mm
     tol = _tolerances(ev, report)
     body_tol = {mujoco.mj_id2name(ev.m, mujoco.mjtObj.mjOBJ_BODY, b): tol[b] for b in range(ev.m.nbody)}
-    site_tol = {mujoco.mj_id2name(ev.m, mujoco.mjtObj.mjOBJ_SITE, s): tol[ev.m.site_bodyid[s]] for s in range(ev.m.nsite)}
+    site_tol = {mujoco.mj_id2name(ev.m, mujoco.mjtObj.mjOBJ_SITE, s): tol[ev.m.site_bodyid[s]]
+                for s in range(ev.m.nsite)}
     worst_rigid, worst_coupled = 0.0, 0.0
     for k in range(FRAMES):
         bodies, sites = ev.positions(_frame(oracle["q"], k))

@@ -13,7 +13,8 @@ from collocate.osim.importer import import_osim
 from tests.opensim_oracle import requires_opensim, run_opensim
 from tests.osim_import_helpers import ORACLE_SCRIPT, MjEvaluator
 
-_INERTIA = "<mass>{m}</mass><mass_center>0.01 -0.08 0.02</mass_center><inertia>0.02 0.012 0.016 0.001 0.002 -0.001</inertia>"
+_INERTIA = ("<mass>{m}</mass><mass_center>0.01 -0.08 0.02</mass_center>"
+            "<inertia>0.02 0.012 0.016 0.001 0.002 -0.001</inertia>")
 
 
 def _coord(name, lo=-1.2, hi=1.2, default=0.0):
@@ -36,26 +37,32 @@ def _joint(tag, name, parent, child, coords="", body="", **frames):
 
 
 def _axis(name, coord, axis, function):
-    return f"<TransformAxis name='{name}'><coordinates>{coord}</coordinates><axis>{axis}</axis>{function}</TransformAxis>"
+    return (f"<TransformAxis name='{name}'><coordinates>{coord}</coordinates><axis>{axis}</axis>{function}"
+            "</TransformAxis>")
 
 
 _XS = " ".join(f"{x:.4f}" for x in np.linspace(-1.5, 1.5, 9))
 _YS = " ".join(f"{0.03 * np.sin(x) + 0.01 * x * x:.6f}" for x in np.linspace(-1.5, 1.5, 9))
 CUSTOM_AXES = "".join([
-    _axis("rotation1", "c2a", "0 0 1", "<LinearFunction name='function'><coefficients>-1 0.1</coefficients></LinearFunction>"),
+    _axis("rotation1", "c2a", "0 0 1", "<LinearFunction name='function'><coefficients>-1 0.1"
+                                       "</coefficients></LinearFunction>"),
     _axis("rotation2", "", "1 0 0", "<Constant name='function'><value>0.3</value></Constant>"),
-    _axis("rotation3", "c2b", "0 2 0", "<LinearFunction name='function'><coefficients>1 0</coefficients></LinearFunction>"),
-    _axis("translation1", "c2a", "1 0 0", f"<NaturalCubicSpline name='function'><x>{_XS}</x><y>{_YS}</y></NaturalCubicSpline>"),
+    _axis("rotation3", "c2b", "0 2 0", "<LinearFunction name='function'><coefficients>1 0"
+                                       "</coefficients></LinearFunction>"),
+    _axis("translation1", "c2a", "1 0 0", f"<NaturalCubicSpline name='function'><x>{_XS}</x>"
+                                         f"<y>{_YS}</y></NaturalCubicSpline>"),
     _axis("translation2", "c2a", "0 1 0", f"<MultiplierFunction name='function'><function><SimmSpline><x>{_XS}</x>"
                                          f"<y>{_YS}</y></SimmSpline></function><scale>-1.5</scale></MultiplierFunction>"),
     _axis("translation3", "c2b", "0 0 1", "<PolynomialFunction name='function'><coefficients>0.01 0.02 -0.3"
                                          "</coefficients></PolynomialFunction>"),
 ])
-PLINEAR_AXES = _axis("rotation1", "c6", "0 0 1", "<LinearFunction name='function'><coefficients>1 0</coefficients></LinearFunction>") + \
+PLINEAR_AXES = _axis("rotation1", "c6", "0 0 1", "<LinearFunction name='function'><coefficients>1 0"
+                                                 "</coefficients></LinearFunction>") + \
     _axis("translation1", "c6", "1 0 0", "<PiecewiseLinearFunction name='function'><x>-1.5 0 1.5</x>"
                                          "<y>0.01 0 0.02</y></PiecewiseLinearFunction>") + \
     "".join(_axis(n, "", a, "<Constant name='function'><value>0</value></Constant>")
-            for n, a in (("rotation2", "1 0 0"), ("rotation3", "0 1 0"), ("translation2", "0 1 0"), ("translation3", "0 0 1")))
+            for n, a in (("rotation2", "1 0 0"), ("rotation3", "0 1 0"), ("translation2", "0 1 0"),
+                         ("translation3", "0 0 1")))
 
 
 def zoo_model(extra_joint: str = "", extra_body: str = "") -> str:
@@ -64,11 +71,15 @@ def zoo_model(extra_joint: str = "", extra_body: str = "") -> str:
         "".join(_coord(f"c1_{a}", -2, 2) for a in ("tx", "ty", "tz"))
     joints = "".join([
         _joint("FreeJoint", "j1", "ground", "b1", free, pt="0.1 0.9 0", po="0.1 0.2 0.3", ct="0 0.05 0", co="0 0 0.2"),
-        _joint("CustomJoint", "j2", "b1", "b2", _coord("c2a") + _coord("c2b"), f"<SpatialTransform>{CUSTOM_AXES}</SpatialTransform>",
+        _joint("CustomJoint", "j2", "b1", "b2", _coord("c2a") + _coord("c2b"),
+               f"<SpatialTransform>{CUSTOM_AXES}</SpatialTransform>",
                pt="0.02 -0.3 0.05", po="0.2 -0.1 0.4", ct="0.01 0.2 -0.02", co="-0.3 0.5 0.1"),
-        _joint("UniversalJoint", "j3", "b2", "b3", _coord("c3a") + _coord("c3b"), pt="0 -0.25 0", po="0 0.3 0", ct="0.03 0.1 0"),
-        _joint("BallJoint", "j4", "b3", "b4", _coord("c4a") + _coord("c4b") + _coord("c4c"), pt="0 -0.2 0.05", co="0.2 0 0"),
-        _joint("PinJoint", "j5", "b4", "b5", _coord("c5"), pt="0.05 -0.2 0", po="1.2 -0.4 0.3", ct="0 0.04 0", co="0.1 0.2 0.3"),
+        _joint("UniversalJoint", "j3", "b2", "b3", _coord("c3a") + _coord("c3b"),
+               pt="0 -0.25 0", po="0 0.3 0", ct="0.03 0.1 0"),
+        _joint("BallJoint", "j4", "b3", "b4", _coord("c4a") + _coord("c4b") + _coord("c4c"),
+               pt="0 -0.2 0.05", co="0.2 0 0"),
+        _joint("PinJoint", "j5", "b4", "b5", _coord("c5"),
+               pt="0.05 -0.2 0", po="1.2 -0.4 0.3", ct="0 0.04 0", co="0.1 0.2 0.3"),
         _joint("WeldJoint", "j6w", "b5", "b6", "", pt="0.1 -0.1 0", po="0.5 0.5 0.5"),
         _joint("CustomJoint", "j7", "b2", "b7", _coord("c6"), f"<SpatialTransform>{PLINEAR_AXES}</SpatialTransform>",
                pt="0.1 0 0"),
@@ -175,12 +186,14 @@ def test_old_format_is_rejected():
 
 
 def test_model_contact_spheres_carry_force_parameters():
-    force = ("<ForceSet name='forceset'><objects><SmoothSphereHalfSpaceForce name='f'><socket_sphere>/contactgeometryset/ball"
+    force = ("<ForceSet name='forceset'><objects><SmoothSphereHalfSpaceForce name='f'>"
+             "<socket_sphere>/contactgeometryset/ball"
              "</socket_sphere><stiffness>2000000</stiffness><dissipation>1.5</dissipation><static_friction>0.9"
              "</static_friction><dynamic_friction>0.7</dynamic_friction><viscous_friction>0.4</viscous_friction>"
              "<transition_velocity>0.1</transition_velocity></SmoothSphereHalfSpaceForce></objects></ForceSet>")
     text = zoo_model().replace("</Model>", force + "<ContactGeometrySet name='contactgeometryset'><objects>"
-                               "<ContactSphere name='ball'><socket_frame>/bodyset/b6</socket_frame><location>0.01 -0.02 0.03"
+                               "<ContactSphere name='ball'><socket_frame>/bodyset/b6</socket_frame>"
+                               "<location>0.01 -0.02 0.03"
                                "</location><radius>0.03</radius></ContactSphere></objects></ContactGeometrySet></Model>")
     import mujoco
 

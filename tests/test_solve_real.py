@@ -289,7 +289,8 @@ def test_summary_has_the_documented_keys(rcnl_kam):
     for name in ("states.sto", "controls.sto", "grf.mot", "grf_external_loads.xml", "knee_moments.sto", "ipopt.log"):
         assert (out / name).is_file()
     moments = read_storage(out / "knee_moments.sto")
-    assert {"kam_pre", "kam_post", "kfm_pre", "kfm_post", "kam_pre_pct_bwht", "kfm_post_pct_bwht"} <= set(moments.labels)
+    assert {"kam_pre", "kam_post", "kfm_pre", "kfm_post", "kam_pre_pct_bwht",
+            "kfm_post_pct_bwht"} <= set(moments.labels)
     assert "/work/" not in (out / "summary.json").read_text()  # no machine-specific absolute paths
 
 

@@ -4,7 +4,8 @@ Two renderers draw the same frames (docs/report.md):
 
 * ``"mujoco"``: MuJoCo's offscreen renderer (the model's own capsules and contact spheres; pre translucent
   blue, post orange, the floor grey). OpenGL contexts can crash a process, so the frames are rendered in a
-  child process (``python -m collocate.analysis.animation SPEC OUT``) with ``MUJOCO_GL=egl`` unless ``MUJOCO_GL`` is set.
+  child process (``python -m collocate.analysis.animation SPEC OUT``) with ``MUJOCO_GL=egl`` unless
+  ``MUJOCO_GL`` is set.
 * ``"matplotlib"``: a stick figure (each body origin joined to its parent's) drawn with matplotlib, for machines
   where no OpenGL context can be made.
 
@@ -284,8 +285,8 @@ def to_gif(images: list, frame_ms: int) -> bytes:
 
 
 def animate(model, pre, post, side: str, renderer: str = "auto", frames: int = FRAMES) -> Animation:
-    """Animated GIF of ``pre`` and ``post`` (:class:`~collocate.analysis.mechanics.Motion`) overlaid, sagittal | frontal,
-    with each foot's GRF arrow. ``renderer``: "auto" (MuJoCo, else the matplotlib stick figure), "mujoco"
+    """Animated GIF of ``pre`` and ``post`` (:class:`~collocate.analysis.mechanics.Motion`) overlaid, sagittal |
+    frontal, with each foot's GRF arrow. ``renderer``: "auto" (MuJoCo, else the matplotlib stick figure), "mujoco"
     (raise RuntimeError when it cannot render) or "matplotlib"."""
     if renderer not in ("auto", "mujoco", "matplotlib"):
         raise ValueError(f"renderer {renderer!r}: expected 'auto', 'mujoco' or 'matplotlib'")

@@ -1,8 +1,9 @@
 """Self-contained HTML report of solve output folders, one page per participant (docs/report.md).
 
 A page holds the headline numbers, tables of the knee-moment peaks, step parameters, foot progression angle and
-GRF lever arms (one row per trial plus the participant mean ± SD of :func:`collocate.analysis.summaries.participant_table`),
-the consistent critical coordinates, the figures of :mod:`collocate.analysis.figures` (PNG), the pre-vs-post animation of
+GRF lever arms (one row per trial plus the participant mean ± SD of
+:func:`collocate.analysis.summaries.participant_table`), the consistent critical coordinates, the figures of
+:mod:`collocate.analysis.figures` (PNG), the pre-vs-post animation of
 :mod:`collocate.analysis.animation` (GIF), the resolved problem file, solver statistics and the ``mj_inverse``
 consistency check. Every image is embedded as a ``data:`` URI; the page names output folders by their base name
 only (no machine paths). Every number taken from ``summary.json`` sits in an element with ``data-key`` (its
@@ -77,8 +78,8 @@ def _need(folder: Path, name: str) -> Path:
 
 
 def motion_from_files(model, states_path: Path, grf_path: Path, side: str, belt=None) -> mechanics.Motion:
-    """A :class:`~collocate.analysis.mechanics.Motion` from a states file (``<coordinate>``, ``<coordinate>_speed``, rad/m)
-    and a ``ground_force_{r,l}_*`` GRF file (CoP written as 0 while unloaded is read back as nan)."""
+    """A :class:`~collocate.analysis.mechanics.Motion` from a states file (``<coordinate>``, ``<coordinate>_speed``,
+    rad/m) and a ``ground_force_{r,l}_*`` GRF file (CoP written as 0 while unloaded is read back as nan)."""
     states, grf = read_storage(states_path), read_storage(grf_path)
     names = list(model.coordinate_names)
     q = states.data[:, [states.labels.index(c) for c in names]]

@@ -31,7 +31,8 @@ def run(args) -> int:
     shown = lambda error, unit: f"{error * 1e3:.3g} mm" if unit == "m" else f"{error:.3g} rad"  # noqa: E731
     for dependent, (independent, error, unit) in report.fit_errors.items():
         if dependent in report.quartic_errors:
-            print(f"coupled {dependent} = spline({independent}): exact piecewise cubic (max error {shown(error, unit)}; "
+            print(f"coupled {dependent} = spline({independent}): exact piecewise cubic "
+                  f"(max error {shown(error, unit)}; "
                   f"MuJoCo's own quartic polycoef: {shown(report.quartic_errors[dependent], unit)})")
         else:
             print(f"coupled {dependent} = quartic({independent}): max fit error {shown(error, unit)}")

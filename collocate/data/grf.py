@@ -89,7 +89,8 @@ def channel_columns(labels: list[str], source=None) -> dict[str, dict[str, list[
         for quantity in ("force", "point"):
             if None in cols[quantity]:
                 missing = ", ".join("xyz"[a] for a in range(3) if cols[quantity][a] is None)
-                raise DataError(f"channel {ch}: {quantity} axis {missing} missing", source=source, where="column labels")
+                raise DataError(f"channel {ch}: {quantity} axis {missing} missing", source=source,
+                                where="column labels")
     return channels
 
 
@@ -172,7 +173,8 @@ def grf_from_table(table: Table, *, length_unit=None, up_axis=None, representati
     forces = [v[0] for v in raw.values()]
     up = {"y": 1, "z": 2}.get(up_axis, None) if up_axis else _up_axis(forces)
     if up not in (1, 2):
-        raise DataError(f"vertical axis {'xyz'[up] if isinstance(up, int) else up_axis!r}: expected y or z", source=source)
+        raise DataError(f"vertical axis {'xyz'[up] if isinstance(up, int) else up_axis!r}: expected y or z",
+                        source=source)
     conversions = []
     if length_unit is None:
         scale, note = _length_scale([v[1] for v in raw.values()], forces, up)
@@ -273,7 +275,8 @@ def read_external_loads(path: str | os.PathLike) -> tuple[list[ExternalForceSpec
         raise DataError("no <ExternalLoads> element", source=source)
     specs = [ExternalForceSpec(ef.get("name", ""), _text(ef, "applied_to_body"), _text(ef, "force_identifier"),
                                _text(ef, "point_identifier"), _text(ef, "torque_identifier"),
-                               _text(ef, "force_expressed_in_body", "ground"), _text(ef, "point_expressed_in_body", "ground"))
+                               _text(ef, "force_expressed_in_body", "ground"),
+                               _text(ef, "point_expressed_in_body", "ground"))
              for ef in loads.iter("ExternalForce") if _text(ef, "isDisabled", "false").lower() != "true"]
     return specs, _text(loads, "datafile")
 

@@ -80,7 +80,8 @@ def read_trc(path: str | os.PathLike) -> Markers:
         if len(cells) < 2 or cells[1] == "":
             raise DataError("row without a time", source=source, where=f"line {lineno}")
         cells += [""] * (2 + 3 * len(names) - len(cells))  # trailing missing markers may be omitted
-        rows.append([_float(c, source, f"line {lineno}, column {k + 1}") for k, c in enumerate(cells[1:2 + 3 * len(names)])])
+        rows.append([_float(c, source, f"line {lineno}, column {k + 1}")
+                     for k, c in enumerate(cells[1:2 + 3 * len(names)])])
     data = np.array(rows, dtype=float)
     check_time(data[:, 0], start + 1, source, "Time")
     positions = data[:, 1:].reshape(len(data), len(names), 3) * LENGTH_TO_M[units]

@@ -208,7 +208,8 @@ class Trial:
         return proc.detect_events(r.time, r.vertical_n, threshold_n)
 
     def windows(self, leg: str, threshold_n: float = proc.DEFAULT_THRESHOLD_N,
-                before_s: float = proc.WINDOW_BEFORE_S, after_s: float = proc.WINDOW_AFTER_S) -> list[tuple[float, float]]:
+                before_s: float = proc.WINDOW_BEFORE_S,
+                after_s: float = proc.WINDOW_AFTER_S) -> list[tuple[float, float]]:
         """Analysis windows (t0, t1) in s, one per complete stance of ``leg`` inside :attr:`span`."""
         return proc.stance_windows(self.events(leg, threshold_n), self.span, before_s, after_s)
 

@@ -1,7 +1,7 @@
 """Ipopt on a transcribed NLP: collocate's default options, one call, and what came back.
 
-Any formulation whose NLP is a :class:`~collocate.formulations.transcription.Transcription`-like object (``nlp``, ``derivatives``,
-``x0``, bounds) is solved here.
+Any formulation whose NLP is a :class:`~collocate.formulations.transcription.Transcription`-like object (``nlp``,
+``derivatives``, ``x0``, bounds) is solved here.
 """
 
 from __future__ import annotations
@@ -38,7 +38,8 @@ class IpoptResult:
     objective: float
     stats: dict
     setup_seconds: float = 0.0  # building the nlpsol (Ipopt interface, derivative functions)
-    timing: dict = field(default_factory=dict)  # Ipopt's timing statistics (collocate.formulations.profile.ipopt_timing)
+    # Ipopt's timing statistics (collocate.formulations.profile.ipopt_timing)
+    timing: dict = field(default_factory=dict)
 
 
 def run_ipopt(tr, options: dict | None = None, log_file: str | os.PathLike | None = None,

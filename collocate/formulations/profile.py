@@ -50,7 +50,8 @@ def ipopt_timing(log: str | Path) -> dict[str, float]:
 def build_profile(stages: dict[str, float], stats: dict, solve_seconds: float, iterations: int,
                   timing: dict[str, float], warm_start_seconds: float = 0.0) -> dict:
     """The profile as a JSON-ready dict. ``stages``: build stage → s; ``stats``: ``nlpsol.stats()``;
-    ``solve_seconds``: Ipopt's wall time for the final solve (without a warm start); ``timing``: :func:`ipopt_timing`."""
+    ``solve_seconds``: Ipopt's wall time for the final solve (without a warm start);
+    ``timing``: :func:`ipopt_timing`."""
     evaluations = {}
     for name, label in FUNCTIONS.items():
         seconds = float(stats.get(f"t_wall_{name}", 0.0))

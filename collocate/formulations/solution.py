@@ -90,7 +90,8 @@ class Solution:
         return self.transcription.ocp.floor_velocity
 
     def motion(self):
-        """The solution as an :class:`~collocate.analysis.mechanics.Motion` with the contact model's ground reactions."""
+        """The solution as an :class:`~collocate.analysis.mechanics.Motion` with the contact model's
+        ground reactions."""
         return self._once("motion", lambda: mechanics.motion_from_states(
             self.model, self.times, self.q, self.u, self.setup.problem.affected_side, self.a, self.floor_velocity))
 
@@ -186,7 +187,8 @@ def grf_fit(simulated, measured, body_weight_n: float) -> dict:
     loaded = (simulated.force[:, 1] > COP_MIN_LOAD_N) & (measured.force[:, 1] > COP_MIN_LOAD_N)
     cop = (simulated.cop - measured.cop)[loaded][:, [0, 2]]
     return {"vertical_pct_bw": float(100 * np.sqrt(np.mean(difference[:, 1] ** 2)) / body_weight_n),
-            "horizontal_pct_bw": float(100 * np.sqrt(np.mean(np.sum(difference[:, [0, 2]] ** 2, axis=1))) / body_weight_n),
+            "horizontal_pct_bw": float(100 * np.sqrt(np.mean(np.sum(difference[:, [0, 2]] ** 2, axis=1)))
+                                       / body_weight_n),
             "cop_mm": float(1000 * np.sqrt(np.mean(np.sum(cop ** 2, axis=1)))) if loaded.any() else float("nan")}
 
 
@@ -209,8 +211,9 @@ def write_outputs(solution: Solution, out: Path) -> None:
     moments = solution.knee_moments()
     bwht = solution.setup.problem.mass_kg * GRAVITY * solution.setup.problem.height_m / 100.0
     labels = list(moments) + [f"{k}_pct_bwht" for k in moments]
-    write_storage(out / "knee_moments.sto", _table(solution.times, labels, [np.column_stack(list(moments.values())),
-                                                                            np.column_stack(list(moments.values())) / bwht]),
+    write_storage(out / "knee_moments.sto",
+                  _table(solution.times, labels, [np.column_stack(list(moments.values())),
+                                                  np.column_stack(list(moments.values())) / bwht]),
                   name="knee_moments")
     summary = summary_dict(solution, out / "ipopt.log")
     summary["consistency"] = consistency_check(solution)

@@ -6,8 +6,9 @@ implicit mode), excitations e ∈ [−1, 1]. At every collocation point the inve
 foot–ground contact forces equals the actuator torques, τ_ID(q, u, a) = B·diag(F_opt)·e, with unactuated rows
 (the six pelvis coordinates) equal to zero: no residual actuators.
 
-The scheme (:mod:`collocate.formulations.schemes`) places the points, weights the cost and defines the defects; the goals
-(:mod:`collocate.problem.goals`) give the cost integrand; the path bounds (:mod:`collocate.problem.bounds`) narrow the boxes.
+The scheme (:mod:`collocate.formulations.schemes`) places the points, weights the cost and defines the defects; the
+goals (:mod:`collocate.problem.goals`) give the cost integrand; the path bounds (:mod:`collocate.problem.bounds`)
+narrow the boxes.
 
 Scaling: variables are divided by per-coordinate scales (q: 1 rad or 1 m; u, a: from the reference motion);
 defects are divided by the u/a scales, dynamics rows by body weight (slides), the optimal force (actuated rows)

@@ -12,8 +12,9 @@ for OpenSim feet), bounded and regularised toward the generic positions, so that
 
     minimise   mean over frames and feet of ((F_y,model − F_y,measured) / BW)²  +  λ · Σ |offset / 1 cm|²
 
-a small NLP (3 variables per sphere) solved by Ipopt (limited-memory Hessian) in about a second. :func:`with_sphere_offsets` writes
-the result back into the MJCF text, so the calibrated model is an ordinary model file.
+a small NLP (3 variables per sphere) solved by Ipopt (limited-memory Hessian) in about a second.
+:func:`with_sphere_offsets` writes the result back into the MJCF text, so the calibrated model is an ordinary
+model file.
 """
 
 from __future__ import annotations

@@ -71,7 +71,8 @@ def forward_pass(mj: mujoco.MjModel, qpos, qvel=None, qacc=None, gravity: bool =
         parent = int(mj.body_parentid[b])
         Rb = ca.mtimes(R[parent], ca.DM(quat_to_mat(mj.body_quat[b])))
         pb = p[parent] + ca.mtimes(R[parent], ca.DM(clean(mj.body_pos[b])))
-        groups = []  # per joint: [(dof id, angular axis or column of the final rotation, linear axis, world-fixed, anchor)]
+        # per joint: [(dof id, angular axis or column of the final rotation, linear axis, world-fixed, anchor)]
+        groups = []
         for j in range(int(mj.body_jntadr[b]), int(mj.body_jntadr[b]) + int(mj.body_jntnum[b])):
             Rb, pb, new = _apply_joint(mj, j, Rb, pb, qpos)
             groups.extend(_split_free(new))
@@ -191,8 +192,8 @@ def _body_wrench(mj, b, tp: TreePass):
     force = mass * a_c
     Ri = ca.mtimes(R, ca.DM(irot))
     w_i, al_i = ca.mtimes(Ri.T, w), ca.mtimes(Ri.T, al)
-    I = ca.DM(inertia)
-    moment_c = ca.mtimes(Ri, I * al_i + ca.cross(w_i, I * w_i))
+    inertia_i = ca.DM(inertia)
+    moment_c = ca.mtimes(Ri, inertia_i * al_i + ca.cross(w_i, inertia_i * w_i))
     return moment_c + ca.cross(c, force), force
 
 
@@ -203,4 +204,5 @@ def point_velocity(tp: TreePass, b: int, point_world):
 
 def point_position(tp: TreePass, b: int, point_body):
     """World position (m) of a point given in body ``b``'s frame."""
-    return tp.p[b] + ca.mtimes(tp.R[b], ca.DM(clean(point_body)) if isinstance(point_body, (list, tuple, np.ndarray)) else point_body)
+    return tp.p[b] + ca.mtimes(tp.R[b], ca.DM(clean(point_body)) if isinstance(point_body, (list, tuple, np.ndarray))
+                               else point_body)

@@ -121,13 +121,15 @@ class _Importer:
         name = path.rstrip("/").split("/")[-1]
         if name in local:
             frame_el = local[name]
-            parent = self._frame(self.doc.text(frame_el, "socket_parent"), {k: v for k, v in local.items() if k != name}, frame_el)
+            parent = self._frame(self.doc.text(frame_el, "socket_parent"),
+                                 {k: v for k, v in local.items() if k != name}, frame_el)
             R = body_fixed_xyz(self.doc.floats(frame_el, "orientation", 3, default="0 0 0"))
             p = self.doc.floats(frame_el, "translation", 3, default="0 0 0")
             return Frame(parent.body, parent.R @ R, parent.p + parent.R @ p)
         if name == self.ground or name in self.body_elements:
             return Frame(name, np.eye(3), np.zeros(3))
-        raise self.doc.error(el, f"cannot resolve frame {path!r} (a body, the ground or a PhysicalOffsetFrame of this joint)")
+        raise self.doc.error(el, f"cannot resolve frame {path!r} (a body, the ground or a PhysicalOffsetFrame of "
+                                 "this joint)")
 
     # --- main ------------------------------------------------------------------------------------------
     def run(self) -> ImportReport:
@@ -184,7 +186,8 @@ class _Importer:
     def _check_independents(self, coordinates: dict[str, Coordinate], primaries: set[str]) -> None:
         for coord in coordinates.values():
             if coord.independent == coord.name and coord.name not in primaries:
-                if any(coord.name in (ta.findtext("coordinates") or "").split() for ta in self.doc.root.iter("TransformAxis")):
+                if any(coord.name in (ta.findtext("coordinates") or "").split()
+                       for ta in self.doc.root.iter("TransformAxis")):
                     raise ModelError(f"coordinate {coord.name!r} moves no axis with slope ±1 (only through "
                                      "non-linear functions): cannot be a MuJoCo joint", source=self.doc.source)
                 self.notices.append(f"coordinate {coord.name} moves nothing; it has no joint")
@@ -211,9 +214,11 @@ class _Importer:
             names = {j.name: (b, j) for b in bodies.values() for j in b.joints}
             host = names.get(f"knee_adduction_{side}") or names.get(f"knee_angle_{side}")
             if host is None:
-                raise ModelError(f"--add-knee-dofs: the model has no unlocked knee_angle_{side}", source=self.doc.source)
+                raise ModelError(f"--add-knee-dofs: the model has no unlocked knee_angle_{side}",
+                                 source=self.doc.source)
             body = host[0]
-            for dof, axis in ((f"knee_adduction_{side}", np.array([sign, 0, 0])), (f"knee_rotation_{side}", np.array([0, sign, 0]))):
+            for dof, axis in ((f"knee_adduction_{side}", np.array([sign, 0, 0])),
+                              (f"knee_rotation_{side}", np.array([0, sign, 0]))):
                 if dof in names:
                     continue
                 if dof in coordinates:
@@ -221,8 +226,8 @@ class _Importer:
                                      source=self.doc.source)
                 body.joints.append(MjJoint(dof, "hinge", axis, body.child_frame_origin.copy(), 0.0,
                                            (-np.pi / 4, np.pi / 4)))
-                self.notices.append(f"added {dof}: hinge about {body.name} {'+-'[int(sign < 0)]}{'XY'[int(axis[1] != 0)]} "
-                                    f"at the {body.joint_name} centre")
+                self.notices.append(f"added {dof}: hinge about {body.name} "
+                                    f"{'+-'[int(sign < 0)]}{'XY'[int(axis[1] != 0)]} at the {body.joint_name} centre")
 
     # --- bodies, markers, contact ------------------------------------------------------------------------
     def _inertial(self, name: str):

@@ -142,7 +142,8 @@ def _unit(doc: OsimXml, el, v: np.ndarray) -> np.ndarray:
     return v / norm
 
 
-def _joint_axes(doc: OsimXml, joint, coordinates: dict[str, Coordinate]) -> list[tuple[str, np.ndarray, str | None, Function, object]]:
+def _joint_axes(doc: OsimXml, joint,
+                coordinates: dict[str, Coordinate]) -> list[tuple[str, np.ndarray, str | None, Function, object]]:
     """(kind, axis in F/M, coordinate name or None, function of it, element) for each transform axis."""
     tag, own = joint.tag, [c.get("name") for c in joint.iter("Coordinate")]
     if tag == "CustomJoint":
@@ -151,7 +152,8 @@ def _joint_axes(doc: OsimXml, joint, coordinates: dict[str, Coordinate]) -> list
             names = doc.text(ta, "coordinates", default="-").split()
             names = [] if names == ["-"] else names
             if len(names) > 1:
-                raise doc.error(ta, f"a TransformAxis driven by several coordinates ({' '.join(names)}) is not supported")
+                raise doc.error(ta, f"a TransformAxis driven by several coordinates ({' '.join(names)}) "
+                                    "is not supported")
             kind = "rot" if ta.get("name", "").startswith("rotation") else "trans"
             func_el = function_child(doc, ta)
             # OpenSim gives an axis without a function the identity (with a coordinate) or Constant 0

@@ -85,7 +85,8 @@ def write_mjcf_text(*, model_name, gravity, ground, bodies, inertials, links, ma
         if splines:
             custom = ET.SubElement(root, "custom")
             for c in splines:
-                ET.SubElement(custom, "numeric", name=SPLINE_PREFIX + c.dependent, data=" ".join(repr(float(v)) for v in c.spline.data))
+                ET.SubElement(custom, "numeric", name=SPLINE_PREFIX + c.dependent,
+                              data=" ".join(repr(float(v)) for v in c.spline.data))
     if actuators:
         actuator = ET.SubElement(root, "actuator")
         for a in actuators:

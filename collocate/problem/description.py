@@ -1,4 +1,5 @@
-"""The problem description (Moco-style: a plain description; :mod:`collocate.formulations.transcription` transcribes it).
+"""The problem description (Moco-style: a plain description; :mod:`collocate.formulations.transcription`
+transcribes it).
 
 A :class:`Problem` is what a YAML problem file resolves to (see ``docs/problem-files.md``). Paths are absolute
 after resolution; angles are in rad; times in s; weights are dimensionless multipliers of SI squared errors.
@@ -53,7 +54,8 @@ class Problem:
     calibrate_contact: bool = False
     calibration_max_offset_m: tuple[float, float] = (0.03, 0.04)  # (horizontal, vertical)
     calibration_regularization: float = 3e-4  # λ per (offset / 1 cm)², pulling each sphere to its generic place
-    bounds: tuple[PathBound, ...] = ()  # CoordinateBound and KneeFlexionMomentCeiling objects (collocate.problem.bounds)
+    # CoordinateBound and KneeFlexionMomentCeiling objects (collocate.problem.bounds)
+    bounds: tuple[PathBound, ...] = ()
     zero_initial_excitations: tuple[str, ...] = ()  # actuators whose initial-guess excitation is 0
     initial_states: str = "data"  # "data": q from IK, q̇ from a smooth fit
     initial_excitations: str = "inverse_dynamics"  # "inverse_dynamics": ID torque / optimal force; or "zero"

@@ -487,7 +487,8 @@ def _check_bound(problem: Problem, coordinate, bound: CoordinateBound, field: st
     lo, hi = coordinate.range
     if bound.lower < lo - 1e-9 or bound.upper > hi + 1e-9:
         k = coordinate.kind
-        raise problem_error(problem, field, f"absolute bound [{_fmt_bound(bound.lower, k)}, {_fmt_bound(bound.upper, k)}]"
+        raise problem_error(problem, field,
+                            f"absolute bound [{_fmt_bound(bound.lower, k)}, {_fmt_bound(bound.upper, k)}]"
                             f" on {coordinate.name} lies outside its range [{_fmt_bound(lo, k)}, {_fmt_bound(hi, k)}] "
                             f"in {display_path(problem.model)}")
 

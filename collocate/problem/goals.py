@@ -25,8 +25,8 @@ import numpy as np
 
 from ..conventions import VERTICAL_AXIS
 
-#: N: the CoP of a foot is tracked (and compared, :func:`collocate.formulations.solution.grf_fit`) where its measured vertical
-#: force exceeds this
+#: N: the CoP of a foot is tracked (and compared, :func:`collocate.formulations.solution.grf_fit`) where its measured
+#: vertical force exceeds this
 COP_MIN_LOAD_N = 100.0
 
 
@@ -196,8 +196,30 @@ class CoordinateTracking(Goal):
 
 
 # ---- ground reactions ---------------------------------------------------------------------------------------
+def weight_schema(description: str, unit: str) -> dict:
+    """The YAML entry of a goal whose only setting is its weight (default 0 = off)."""
+    return {"type": "object", "additionalProperties": False, "default": {}, "description": description,
+            "properties": {"weight": {"type": "number", "minimum": 0, "default": 0.0,
+                                      "description": f"weight per {unit} (0 = off)"}}}
+
+
+class WeightedGoal(Goal):
+    """A goal whose one parameter is its weight (``par[0]``); off when the weight is 0."""
+
+    @classmethod
+    def parameter_count(cls, model):
+        return 1
+
+    def parameters(self, ctx):
+        return np.array([self.weight])
+
+    @classmethod
+    def from_spec(cls, spec, build):
+        return cls(float(spec["weight"])) if spec["weight"] else None
+
+
 @dataclass(frozen=True)
-class GrfTracking(Goal):
+class GrfTracking(WeightedGoal):
     """weight·Σ_feet |F_sim − F_measured|² / (body weight)²: each foot's measured ground reaction force (N, ground
     frame, dimensionless after division by the body weight). Not part of paper 004."""
 
@@ -205,16 +227,9 @@ class GrfTracking(Goal):
 
     key: ClassVar[str] = "grf_tracking"
     needs: ClassVar[tuple[str, ...]] = ("foot_force", "trial")
-    schema: ClassVar[dict] = {
-        "type": "object", "additionalProperties": False, "default": {},
-        "description": "weight·Σ_feet |F_sim − F_measured|² / (body weight)²: track each foot's measured ground "
-                       "reaction force (N, ground frame); not part of paper 004 (default off)",
-        "properties": {"weight": {"type": "number", "minimum": 0, "default": 0.0,
-                                  "description": "GRF-tracking weight (0 = off)"}}}
-
-    @classmethod
-    def parameter_count(cls, model):
-        return 1
+    schema: ClassVar[dict] = weight_schema("weight·Σ_feet |F_sim − F_measured|² / (body weight)²: track each foot's "
+                                           "measured ground reaction force (N, ground frame); not part of paper 004 "
+                                           "(default off)", "(force / body weight)²")
 
     @classmethod
     def reference_count(cls, model):
@@ -224,20 +239,13 @@ class GrfTracking(Goal):
     def integrand(cls, model, point, ref, par):
         return par[0] * ca.sumsqr((ca.vec(point.foot_force) - ref) / point.body_weight)
 
-    def parameters(self, ctx):
-        return np.array([self.weight])
-
     def reference(self, ctx, times):
         forces = np.stack([ctx.trial.ground_reaction(side, times).force for side in ctx.model.feet], axis=2)
         return forces.reshape(len(times), -1, order="F")
 
-    @classmethod
-    def from_spec(cls, spec, build):
-        return cls(float(spec["weight"])) if spec["weight"] else None
-
 
 @dataclass(frozen=True)
-class CopTracking(Goal):
+class CopTracking(WeightedGoal):
     """weight·Σ_feet ρ·|F_y,sim·(c_sim − c_meas)|² (m²): each foot's centre of pressure on the floor, simulated
     against the plates', with ρ = 1/F_y,meas² where the measured vertical force exceeds :data:`COP_MIN_LOAD_N` (else
     0). Multiplying by the simulated load keeps it smooth where a foot unloads (F_y·c follows from the foot's
@@ -249,17 +257,9 @@ class CopTracking(Goal):
 
     key: ClassVar[str] = "cop_tracking"
     needs: ClassVar[tuple[str, ...]] = ("foot_force", "foot_moment", "trial")
-    schema: ClassVar[dict] = {
-        "type": "object", "additionalProperties": False, "default": {},
-        "description": "weight·Σ_feet |CoP_sim − CoP_measured|² (m², horizontal) where the measured vertical force "
-                       f"exceeds {COP_MIN_LOAD_N:g} N: track each foot's measured centre of pressure; not part of "
-                       "paper 004 (default off)",
-        "properties": {"weight": {"type": "number", "minimum": 0, "default": 0.0,
-                                  "description": "CoP-tracking weight per m² (0 = off)"}}}
-
-    @classmethod
-    def parameter_count(cls, model):
-        return 1
+    schema: ClassVar[dict] = weight_schema("weight·Σ_feet |CoP_sim − CoP_measured|² (m², horizontal) where the "
+                                           f"measured vertical force exceeds {COP_MIN_LOAD_N:g} N: track each foot's "
+                                           "measured centre of pressure; not part of paper 004 (default off)", "m²")
 
     @classmethod
     def reference_count(cls, model):
@@ -274,9 +274,6 @@ class CopTracking(Goal):
             total = total + rho * ((moment[2] - fy * cx) ** 2 + (-moment[0] - fy * cz) ** 2)
         return par[0] * total
 
-    def parameters(self, ctx):
-        return np.array([self.weight])
-
     def reference(self, ctx, times):
         columns = []
         for side in ctx.model.feet:
@@ -287,10 +284,6 @@ class CopTracking(Goal):
             rho = np.where(loaded, 1.0 / np.where(loaded, fy, 1.0) ** 2, 0.0)
             columns += [cop[:, [0, 2]], rho[:, None]]
         return np.hstack(columns)
-
-    @classmethod
-    def from_spec(cls, spec, build):
-        return cls(float(spec["weight"])) if spec["weight"] else None
 
 
 # ---- effort -------------------------------------------------------------------------------------------------
