@@ -1,7 +1,8 @@
 """The `collocate` command line. Each subcommand lives in its own module in :mod:`collocate.commands`.
 
-A command module defines ``HELP`` (one line), ``add_arguments(parser)`` and ``run(args) -> int``.
-Modules are imported only when their command runs, so ``collocate --version`` stays fast.
+A command module defines ``add_arguments(parser)`` and ``run(args) -> int``; its one-line description lives in
+:data:`COMMANDS` here, so that ``collocate --help`` lists every command with it without importing any command
+module (they import casadi and mujoco): only the module of the command that runs is imported.
 """
 
 from __future__ import annotations
@@ -13,16 +14,23 @@ import sys
 from . import __version__
 from .errors import CollocateError
 
-# command name -> module in collocate.commands (add one line per new command)
+# command name -> (module in collocate.commands, one-line description); one line per command
 COMMANDS = {
-    "model-info": "model_info",
-    "solve": "solve",
-    "trial-info": "trial_info",
-    "schema": "schema",
-    "import-osim": "import_osim",
-    "demo": "demo",
-    "report": "report",
-    "baseline": "baseline",
+    "demo": ("demo", "build a synthetic participant from collocate's own normative gait curves, solve the "
+                     "KAM-reduction problem on it and print the KAM/KFM peaks before → after"),
+    "solve": ("solve", "solve a problem file (YAML) by direct collocation; write states, controls, GRF, knee "
+                       "moments and summary.json"),
+    "report": ("report", "write a self-contained HTML report (peaks, steps, lever arms, figures, animation) of "
+                         "solve output folders"),
+    "baseline": ("baseline", "inverse dynamics of a trial with its measured GRF: id.sto, knee_moments.sto "
+                             "(KAM/KFM) and their peaks"),
+    "trial-info": ("trial_info", "summarise a trial: rates, spans, gait events, stance windows per leg, peak "
+                                 "vertical GRF"),
+    "model-info": ("model_info", "describe a model: coordinates, actuators with optimal forces, contact spheres, "
+                                 "total mass"),
+    "import-osim": ("import_osim", "convert an OpenSim .osim model to a collocate MJCF (same kinematics and inertia, "
+                                   "torque actuators)"),
+    "schema": ("schema", "print the JSON Schema of problem files (YAML), for editors and validators"),
 }
 
 
@@ -32,14 +40,13 @@ def _build_parser(argv: list[str]) -> tuple[argparse.ArgumentParser, dict]:
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     modules = {}
     wanted = next((a for a in argv if not a.startswith("-")), None)
-    for name, module_name in COMMANDS.items():
+    for name, (module_name, description) in COMMANDS.items():
         if wanted == name:
             module = importlib.import_module(f"collocate.commands.{module_name}")
             modules[name] = module
-            p = sub.add_parser(name, help=module.HELP, description=module.HELP)
-            module.add_arguments(p)
+            module.add_arguments(sub.add_parser(name, help=description, description=description))
         else:
-            sub.add_parser(name, help=f"see `collocate {name} --help`", add_help=False)
+            sub.add_parser(name, help=description, add_help=False)
     return parser, modules
 
 

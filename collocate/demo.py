@@ -364,7 +364,9 @@ def run_demo(folder="collocate-demo", transcription: str = "trapezoidal", verbos
         record = build_participant(folder, model, verbose=verbose)
     t1 = time.perf_counter()
     problem = load_problem(write_problem(model, folder, transcription))
-    solution = collocation.build(problem, verbose=verbose).solve(folder / "kam", verbose=verbose)
+    # the demo folder is the demo's own: a rerun replaces its outputs (docs/demo.md)
+    solution = collocation.build(problem, verbose=verbose).solve(folder / "kam", verbose=verbose, ipopt_output=verbose,
+                                                                 overwrite=True)
     seconds = {"synthesis": 0.0 if record.get("reused") else t1 - t0, "kam_build": solution.build_seconds,
                "kam_solve": solution.solve_seconds, "total": time.perf_counter() - t0}
     result = DemoResult(folder, record, solution, seconds)

@@ -6,7 +6,8 @@
 # file). Point the problem at another participant from the command line, e.g.
 #   --set model=my.osim --set trial.ik=ik.mot --set trial.grf=grf.mot --set trial.mapping=1=right,2=left
 #   --set participant.mass_kg=80 --set participant.height_m=1.8 --set participant.affected_side=left
-# (paths given with --set are relative to the working directory).
+# (paths given with --set are relative to the working directory; `--set model=PATH` keeps the import options of the
+# model section below, add_knee_dofs included).
 
 name: gupta2022_kam_reduction
 

@@ -90,7 +90,7 @@ def summaries(folders) -> dict:
 
 def leaf(tree, key: str):
     for part in key.split("."):
-        tree = tree[part]
+        tree = tree[int(part)] if isinstance(tree, list) else tree[part]
     return tree
 
 
@@ -149,6 +149,10 @@ def test_numbers_match_summary_json(report, solved):
             value = leaf(stored[attrs["data-trial"]], attrs["data-key"])
             expected = None if value is None else scale * value
             trial_values += 1
+        elif attrs["data-key"].startswith(("kam_peaks_nm.", "kfm_peaks_nm.")):  # the solve's own peaks
+            values = np.array([leaf(s, attrs["data-key"]) for s in stored.values()], float) * scale
+            expected = values.mean()
+            stats_checked.add((attrs["data-key"], attrs["data-stat"]))
         else:
             values = np.array([leaf(s["analysis"], attrs["data-key"]) for s in stored.values()], float) * scale
             expected = values.mean() if attrs["data-stat"] == "mean" else values.std(ddof=1)
@@ -181,8 +185,9 @@ def test_headline_lists_peaks_lever_arm_and_step_width(report):
     _, text, page = report
     headline = text.split("<section id='headline'>", 1)[1].split("</section>", 1)[0]
     keys = {a["data-key"] for a, _ in Page(headline).numbers}
-    assert {"kam.pre.first_peak_nm", "kam.post.first_peak_nm", "kam.pre.second_peak_nm", "kam.post.second_peak_nm",
-            "kfm.pre.first_peak_nm", "kfm.post.first_peak_nm", "lever_arm.change.frontal_abs_m",
+    # the peaks are summary.json's (computed once by the solve), the rest the analyses' means
+    assert {"kam_peaks_nm.pre.0", "kam_peaks_nm.post.0", "kam_peaks_nm.pre.1", "kam_peaks_nm.post.1",
+            "kfm_peaks_nm.pre.0", "kfm_peaks_nm.post.0", "lever_arm.change.frontal_abs_m",
             "step.change.step_width_m"} <= keys
     assert "Frontal-plane GRF lever arm" in headline and "Step width" in headline
 

@@ -58,7 +58,7 @@ def _curve_panel(ax, percent, curves: dict, ylabel: str, title: str):
         ax.fill_between(percent, mean - sd, mean + sd, color=COLOURS[phase], alpha=0.18, lw=0)
         ax.plot(percent, mean, color=COLOURS[phase], lw=1.8, label=f"{LABELS[phase]}, mean ± SD (n={len(stack)})")
     ax.axhline(0.0, color="black", lw=0.6)
-    ax.set(xlim=(0, 100), xlabel="stance (%)", ylabel=ylabel, title=title)
+    ax.set(xlim=(0, 100), xlabel="stance of the trial (%, heel strike → toe-off)", ylabel=ylabel, title=title)
 
 
 def knee_moments_figure(percent, kam: dict, kfm: dict, unit: str = "N·m"):

@@ -22,7 +22,7 @@ from pathlib import Path
 
 import numpy as np
 
-from . import summaries as analysis, figures, mechanics
+from . import figures, mechanics, summaries
 from .animation import animate
 from ..conventions import SIDES
 from ..data import FootReaction, read_storage
@@ -126,16 +126,54 @@ def group_by_participant(results) -> dict:
     return groups
 
 
+#: problem.json fields that say which participant and trial a run is of (the rest says which design it is)
+TRIAL_FIELDS = ("model", "mass_kg", "height_m", "affected_side", "ik", "grf", "mapping", "window", "belt_velocity",
+                "event_threshold_n", "source", "problem_file", "name", "import_options", "resolved")
+
+
+def trial_key(result: Result) -> tuple:
+    """The participant and trial a result is of: its participant, IK and GRF files and window."""
+    p = result.problem
+    return participant_key(result), p.get("ik"), p.get("grf"), json.dumps(p.get("window"), sort_keys=True)
+
+
+def design_of(result: Result) -> dict:
+    """What was solved, apart from the participant and trial: scheme, goals, bounds, mesh, solver, ..."""
+    return {k: v for k, v in result.problem.items() if k not in TRIAL_FIELDS}
+
+
+def group_by_design(results) -> dict:
+    """Results of one participant grouped by design ({label: [results]}, in first-seen order). The label is the
+    problem's name and scheme, plus the fields in which designs of the same name differ."""
+    designs: dict = {}
+    for r in results:
+        designs.setdefault(json.dumps(design_of(r), sort_keys=True, default=str), []).append(r)
+    names = [(d[0].problem.get("name", "problem"), design_of(d[0])) for d in designs.values()]
+    labels = []
+    for name, fields in names:
+        label = f"{name}, {fields.get('transcription')}"
+        same_name = [f for n, f in names if n == name and f is not fields]
+        differing = sorted(k for k in fields if k != "transcription" and any(f.get(k) != fields[k] for f in same_name))
+        if differing:
+            label += " (" + "; ".join(f"{k}: {json.dumps(fields[k], default=str)[:60]}" for k in differing) + ")"
+        labels.append(label)
+    return dict(zip(labels, designs.values()))
+
+
 # ---- small HTML helpers -------------------------------------------------------------------------------------
 def _e(text) -> str:
     return html.escape(str(text), quote=True)
 
 
 def _get(tree: dict, key: str):
+    """The leaf at dotted ``key`` (a digit part indexes a list), or None."""
     for part in key.split("."):
-        if not isinstance(tree, dict) or part not in tree:
+        if isinstance(tree, list) and part.isdigit() and int(part) < len(tree):
+            tree = tree[int(part)]
+        elif isinstance(tree, dict) and part in tree:
+            tree = tree[part]
+        else:
             return None
-        tree = tree[part]
     return tree
 
 
@@ -182,20 +220,33 @@ def metric_table(results, columns, stats: dict, caption: str) -> str:
 
 def participant_stats(results) -> tuple[dict, list]:
     """({metric: {"mean", "sd", "n"}}, consistent critical coordinates) of the trials' analyses."""
-    table = analysis.participant_table([r.analysis for r in results if "kam" in r.analysis])
+    table = summaries.participant_table([r.analysis for r in results if "kam" in r.analysis])
     stats = {row["metric"]: row for row in table if "mean" in row}
     return stats, table[-1]["names"] if table else []
 
 
+def _peak_means(results, key: str) -> dict:
+    """Means over the trials of summary.json's ``<key>`` (``kam_peaks_nm`` / ``kfm_peaks_nm``): pre, post and
+    change_pct per peak — the solve's own numbers, never recomputed here."""
+    out = {}
+    for part in ("pre", "post", "change_pct"):
+        values = [_get(r.summary, f"{key}.{part}") for r in results]
+        values = [v for v in values if v]
+        out[part] = [float(np.mean([v[i] for v in values])) if values else None for i in range(2)]
+    return out
+
+
 def headline(results, stats: dict) -> str:
-    """The page's headline: KAM / KFM peaks pre → post, frontal lever-arm change, step-width change."""
+    """The headline of one design: KAM / KFM peaks pre → post (summary.json, as the solve computed them), frontal
+    lever-arm change, step-width change."""
     mean = lambda k, u: number(stats.get(k, {}).get("mean"), k, u, stat="mean")  # noqa: E731
     items = []
     for m, name in (("kam", "External knee adduction moment (KAM)"), ("kfm", "External knee flexion moment (KFM)")):
-        for k in ("first", "second"):
-            items.append(f"<li>{name}, {k} peak: {mean(f'{m}.pre.{k}_peak_nm', 'N·m')} → "
-                         f"{mean(f'{m}.post.{k}_peak_nm', 'N·m')} N·m "
-                         f"(change {mean(f'{m}.change_percent.{k}', '%')} %)</li>")
+        peaks = _peak_means(results, f"{m}_peaks_nm")
+        for i, k in enumerate(("first", "second")):
+            show = lambda part, unit: number(peaks[part][i], f"{m}_peaks_nm.{part}.{i}", unit, stat="mean")  # noqa: E731
+            items.append(f"<li>{name}, {k} peak: {show('pre', 'N·m')} → {show('post', 'N·m')} N·m "
+                         f"(change {show('change_pct', '%')} %)</li>")
     items.append(f"<li>Frontal-plane GRF lever arm about the knee (mean |·| over stance): "
                  f"{mean('lever_arm.pre.frontal_abs_m', 'cm')} → {mean('lever_arm.post.frontal_abs_m', 'cm')} cm "
                  f"(change {mean('lever_arm.change.frontal_abs_m', 'cm')} cm)</li>")
@@ -205,8 +256,9 @@ def headline(results, stats: dict) -> str:
     if all(o is not None for o in outcomes):
         items.append(f"<li>Paper 004's outcome (both KAM peaks lower, neither KFM peak more than 5 % higher): "
                      f"{sum(outcomes)} of {len(results)} trial(s) (summary.json paper_outcome)</li>")
-    return (f"<p>Means over {len(results)} trial(s); pre = the trial's inverse dynamics over the window, post = "
-            f"the simulation.</p><ul class='headline'>{''.join(items)}</ul>")
+    trials = len({trial_key(r) for r in results})
+    return (f"<p>Means over {trials} trial(s); pre = the trial's inverse dynamics over the window (summary.json, "
+            f"the same for every scheme), post = the simulation.</p><ul class='headline'>{''.join(items)}</ul>")
 
 
 def critical_section(results, consistent: list) -> str:
@@ -222,16 +274,18 @@ def critical_section(results, consistent: list) -> str:
 
 # ---- figures and animations -----------------------------------------------------------------------------------
 def _stance_curves(results, unit_suffix: str = "_pct_bwht") -> tuple:
-    """(% stance, kam, kfm) with ``{"pre": [...], "post": [...]}`` curves of knee_moments.sto per trial."""
+    """(% stance, kam, kfm) with ``{"pre": [...], "post": [...]}`` curves of knee_moments.sto per trial, both over
+    the trial's affected stance (summary.json ``stance_s``: heel strike → toe-off of the measured trial), so that
+    pre and post share one time axis even where the simulated foot touches earlier or leaves later."""
     kam, kfm = {"pre": [], "post": []}, {"pre": [], "post": []}
-    percent = None
+    percent = np.linspace(0.0, 100.0, summaries.STANCE_POINTS)
     for r in results:
-        for phase, motion in (("pre", r.pre), ("post", r.post)):
+        hs, to = r.summary.get("stance_s") or mechanics.stance(r.pre, r.pre.side, r.threshold_n)
+        times = hs + percent / 100.0 * (to - hs)
+        for phase in ("pre", "post"):
             for key, store in (("kam", kam), ("kfm", kfm)):
                 column = r.moments.data[:, r.moments.labels.index(f"{key}_{phase}{unit_suffix}")]
-                curve = np.interp(motion.time, r.moments.time, column)
-                percent, values = analysis.over_stance(motion, curve, r.pre.side, threshold_n=r.threshold_n)
-                store[phase].append(values)
+                store[phase].append(np.interp(times, r.moments.time, column))
     return percent, kam, kfm
 
 
@@ -351,28 +405,53 @@ def _notes(results) -> str:
     return "".join(f"<p class='note'>{_e(n)}</p>" for n in notes)
 
 
-def build_page(participant: str, results, renderer: str = "auto") -> str:
-    """The HTML page (text) of one participant's results."""
+def _design_sections(results, renderer: str, title: str = "") -> list:
+    """The sections of one design's runs (their statistics never pool another design)."""
     stats, consistent = participant_stats(results)
     figs = "".join(f"<figure>{image(png, 'image/png', title, 'figure')}<figcaption>{_e(title)}</figcaption></figure>"
                    for title, png in figure_images(results))
-    sections = [
-        _section("Headline", headline(results, stats) + _notes(results), "headline"),
-        _section("Knee-moment peaks", metric_table(results, PEAK_COLUMNS, stats, "External knee moments, N·m")
-                 + metric_table(results, PCT_COLUMNS, stats, "External knee moments, %BW·Ht"), "peaks"),
-        _section("Step parameters and foot progression", metric_table(results, STEP_COLUMNS, stats, "Step")
-                 + metric_table(results, FPA_COLUMNS, stats, "Foot progression angle"), "steps"),
-        _section("GRF lever arms about the knee", metric_table(results, LEVER_COLUMNS, stats,
-                 "Frontal: + = line of action medial of the knee; sagittal: + = posterior"), "lever"),
-        _section("Critical coordinates", critical_section(results, consistent), "critical"),
-        _section("Figures", figs, "figures"),
+    suffix, anchor = (f": {title}", "-" + str(abs(hash(title)) % 10**8)) if title else ("", "")
+    return [
+        _section("Headline" + suffix, headline(results, stats) + _notes(results), "headline" + anchor),
+        _section("Knee-moment peaks" + suffix, metric_table(results, PEAK_COLUMNS, stats, "External knee moments, N·m")
+                 + metric_table(results, PCT_COLUMNS, stats, "External knee moments, %BW·Ht"), "peaks" + anchor),
+        _section("Step parameters and foot progression" + suffix, metric_table(results, STEP_COLUMNS, stats, "Step")
+                 + metric_table(results, FPA_COLUMNS, stats, "Foot progression angle"), "steps" + anchor),
+        _section("GRF lever arms about the knee" + suffix, metric_table(results, LEVER_COLUMNS, stats,
+                 "Frontal: + = line of action medial of the knee; sagittal: + = posterior"), "lever" + anchor),
+        _section("Critical coordinates" + suffix, critical_section(results, consistent), "critical" + anchor),
+        _section("Figures" + suffix, figs, "figures" + anchor)]
+
+
+def designs_table(designs: dict) -> str:
+    """Designs of the same trials side by side: per run its design, scheme, KAM and KFM peaks pre → post."""
+    rows = []
+    for label, results in designs.items():
+        for r in results:
+            keys = [f"{m}_peaks_nm.{part}.{i}" for m in ("kam", "kfm") for i in range(2) for part in ("pre", "post")]
+            cells = "".join(f"<td>{number(_get(r.summary, k), k, 'N·m', trial=r.name)}</td>" for k in keys)
+            rows.append(f"<tr><th>{_e(r.name)}</th><td class='design'>{_e(label)}</td>{cells}</tr>")
+    head = "".join(f"<th>{m.upper()} {k} {part} (N·m)</th>" for m in ("kam", "kfm") for k in ("first", "second")
+                   for part in ("pre", "post"))
+    return (f"<p>{len(designs)} designs (different problems, schemes or bounds) of the same participant; each is "
+            f"summarised on its own below, never pooled with another.</p><table><thead><tr><th>run</th>"
+            f"<th>design</th>{head}</tr></thead><tbody>{''.join(rows)}</tbody></table>")
+
+
+def build_page(participant: str, results, renderer: str = "auto") -> str:
+    """The HTML page (text) of one participant's results: one block of sections per design."""
+    designs = group_by_design(results)
+    sections = [_section("Designs", designs_table(designs), "designs")] if len(designs) > 1 else []
+    for label, runs in designs.items():
+        sections += _design_sections(runs, renderer, label if len(designs) > 1 else "")
+    sections += [
         _section("Animation", "".join(animation_html(r, renderer) for r in results), "animation"),
         _section("Solver statistics", solver_section(results), "solver"),
         _section("Consistency check", consistency_section(results), "consistency"),
         _section("Problem", problem_section(results), "problem")]
     return (f"<!DOCTYPE html><html lang='en'><head><meta charset='utf-8'><title>collocate report: "
             f"{_e(participant)}</title><style>{STYLE}</style></head><body><h1>collocate report</h1>"
-            f"<p>Participant: <strong class='participant'>{_e(participant)}</strong>; trials: "
+            f"<p>Participant: <strong class='participant'>{_e(participant)}</strong>; runs: "
             f"{_e(', '.join(r.name for r in results))}</p>{''.join(sections)}</body></html>\n")
 
 

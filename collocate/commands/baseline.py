@@ -8,9 +8,8 @@ import warnings
 from ..analysis.baseline import (FilterSpec, baseline_inverse_dynamics, load_baseline_model, parse_belt_velocity,
                                  stance_lines, write_outputs)
 from ..data import DataWarning, load_trial
+from ..data.processing import DEFAULT_CUTOFF_HZ, DEFAULT_ORDER
 from ..errors import display_path
-
-HELP = "inverse dynamics of a trial with its measured GRF: id.sto, knee_moments.sto (KAM/KFM), peaks in summary.json"
 
 
 def _cutoff(text: str):
@@ -30,12 +29,16 @@ def add_arguments(parser) -> None:
     parser.add_argument("-o", "--output", required=True, help="output folder")
     parser.add_argument("--mass-kg", type=float, help="participant mass (kg); default: the model's total mass")
     parser.add_argument("--height-m", type=float, help="participant height (m), for the %%BW·Ht columns")
-    parser.add_argument("--cutoff-hz", type=_cutoff, default=6.0,
-                        help="low-pass cutoff of the coordinates (Hz, default 6 as the solver; 0 or none: no filter)")
+    parser.add_argument("--cutoff-hz", type=_cutoff, default=DEFAULT_CUTOFF_HZ,
+                        help=f"low-pass cutoff of the coordinates (Hz; default {DEFAULT_CUTOFF_HZ:g}, as a problem "
+                             "file's trial.filter.cutoff_hz; 0 or none: no filter)")
+    parser.add_argument("--filter-order", type=int, default=DEFAULT_ORDER,
+                        help=f"Butterworth order of each pass (default {DEFAULT_ORDER}, as a problem file's "
+                             "trial.filter.order; the opensim filter is always 3rd order)")
     parser.add_argument("--filter", choices=("solver", "opensim"), default="solver",
                         help="solver: 4th-order Butterworth forward-backward (the solver's); opensim: as OpenSim's "
                              "ID tool (half-length padding, 3rd order forward-backward)")
-    parser.add_argument("--belt-velocity", default="auto",
+    parser.add_argument("--belt-velocity", default=None,
                         help="treadmill belt velocity vx,vy,vz (m/s, ground frame) or auto; recorded only: inverse "
                              "dynamics with measured ground reactions does not depend on it")
     parser.add_argument("--threshold-n", type=float, default=20.0,
@@ -52,7 +55,7 @@ def run(args) -> int:
         trial = load_trial(args.ik, args.grf, args.mapping, external_loads=args.external_loads,
                            mass_kg=args.mass_kg, height_m=args.height_m, threshold_n=args.load_threshold_n)
     model, mjcf = load_baseline_model(args.model)
-    settings = FilterSpec(args.cutoff_hz, 4, args.filter)
+    settings = FilterSpec(args.cutoff_hz, args.filter_order, args.filter)
     result = baseline_inverse_dynamics(model, trial, settings, args.mass_kg, args.height_m, args.threshold_n)
     paths = write_outputs(result, mjcf, args.output)
     print(f"inverse dynamics of {len(result.time)} samples {result.time[0]:g}–{result.time[-1]:g} s, "
@@ -63,8 +66,9 @@ def run(args) -> int:
     notes = result.notes + [f"warning: {w.message}" for w in caught if issubclass(w.category, DataWarning)]
     if args.height_m is None:
         notes.append("no --height-m: knee_moments.sto has no _pct_bwht columns")
-    notes.append("belt velocity " + ("auto" if belt is None else ",".join(f"{v:g}" for v in belt) + " m/s")
-                 + ": not used (inverse dynamics with measured ground reactions does not depend on it)")
+    if args.belt_velocity is not None:
+        notes.append("belt velocity " + ("auto" if belt is None else ",".join(f"{v:g}" for v in belt) + " m/s")
+                     + ": not used (inverse dynamics with measured ground reactions does not depend on it)")
     for note in notes:
         print(f"note: {note}")
     return 0

@@ -5,9 +5,6 @@ from __future__ import annotations
 
 from ..demo import headline, run_demo
 
-HELP = ("build a synthetic participant from collocate's normative gait curves, solve the KAM-reduction problem "
-        "on it and print the KAM/KFM peaks before → after")
-
 
 def add_arguments(parser):
     parser.add_argument("-o", "--output", default="collocate-demo",

@@ -5,8 +5,6 @@ from __future__ import annotations
 from ..errors import display_path
 from ..osim.importer import import_osim, write_mjcf
 
-HELP = "convert an OpenSim .osim model to a collocate MJCF (same kinematics and inertia, torque actuators)"
-
 
 def add_arguments(parser) -> None:
     parser.add_argument("model", help="the OpenSim model (.osim, OpenSim 4 format)")

@@ -7,8 +7,6 @@ import math
 
 from .. import load_model
 
-HELP = "describe a model: coordinates, actuators with optimal forces, contact spheres, total mass"
-
 
 def add_arguments(parser):
     parser.add_argument("model", help="MJCF model file")

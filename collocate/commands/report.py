@@ -4,8 +4,6 @@ from __future__ import annotations
 
 from ..analysis.report import write_reports
 
-HELP = "write a self-contained HTML report (peaks, steps, lever arms, figures, animation) of solve output folders"
-
 
 def add_arguments(parser):
     parser.add_argument("results", nargs="+", metavar="RESULTS_DIR",

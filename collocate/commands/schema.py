@@ -6,8 +6,6 @@ import json
 
 from ..problem.schema import SCHEMA
 
-HELP = "Print the JSON Schema of problem files (YAML), for editors and validators."
-
 
 def add_arguments(parser) -> None:
     parser.add_argument("--indent", type=int, default=2, help="JSON indentation (default 2; 0: one line)")

@@ -1,23 +1,28 @@
-"""`collocate solve PROBLEM.yaml [-o DIR] [--set FIELD=VALUE ...]`: solve a problem file and write its outputs."""
+"""`collocate solve PROBLEM.yaml [-o DIR] [--set FIELD=VALUE ...] [--overwrite] [--quiet | --verbose]`: solve a
+problem file and write its outputs."""
 
 from __future__ import annotations
 
 from pathlib import Path
 
-from ..api import solve
-from ..formulations.collocation import DEFAULT_THREADS
+from ..formulations.collocation import DEFAULT_THREADS, build
+from ..formulations.solution import check_output_folder
 from ..problem.file import load_problem
-
-HELP = "solve a problem file (YAML) by direct collocation and write states, controls, GRF, knee moments, summary"
 
 
 def add_arguments(parser):
     parser.add_argument("problem", help="problem file (YAML); see `collocate schema` and docs/problem-files.md")
     parser.add_argument("-o", "--output", default=None,
-                        help="output folder (default: results/<problem name> beside the working directory)")
+                        help="output folder (default: results/<problem name> in the working directory)")
     parser.add_argument("--set", dest="overrides", action="append", default=[], metavar="FIELD=VALUE",
                         help="override a field, e.g. --set transcription=hermite-simpson (repeatable)")
-    parser.add_argument("--quiet", action="store_true", help="no Ipopt iteration log on the terminal")
+    parser.add_argument("--overwrite", action="store_true",
+                        help="replace the outputs of an earlier solve in the output folder (default: refuse)")
+    talk = parser.add_mutually_exclusive_group()
+    talk.add_argument("--quiet", action="store_true",
+                      help="print only the result line (no problem summary, no progress line)")
+    talk.add_argument("--verbose", action="store_true",
+                      help="show Ipopt's own iteration log (always written to ipopt.log in the output folder)")
     parser.add_argument("--compile-kernels", action="store_true",
                         help="evaluate the per-point derivative kernels as compiled C (built once per model with "
                              "the C compiler, minutes; cached in $COLLOCATE_CACHE or ~/.cache/collocate)")
@@ -25,15 +30,21 @@ def add_arguments(parser):
                         help="print where the time went: build stages, function evaluations by kind, linear algebra, "
                              "per iteration (also in summary.json under 'profile')")
     parser.add_argument("--threads", type=int, default=None,
-                        help="threads for evaluating the per-point kernels (default: the cores, at most 4)")
+                        help=f"threads for evaluating the per-point kernels (default: the cores, at most 4; here "
+                             f"{DEFAULT_THREADS})")
 
 
 def run(args) -> int:
     problem = load_problem(args.problem, args.overrides)
     out = Path(args.output) if args.output else Path("results") / problem.name
-
+    check_output_folder(out, args.overwrite)  # before the build: refuse at once
     threads = args.threads or DEFAULT_THREADS
-    solution = solve(problem, out, verbose=not args.quiet, parallel="thread" if threads > 1 else "serial",
-                     threads=threads, compile_kernels=args.compile_kernels, profile=args.profile)
+    built = build(problem, parallel="thread" if threads > 1 else "serial", threads=threads,
+                  compile_kernels=args.compile_kernels, verbose=not args.quiet)
+    solution = built.solve(out, verbose=False, ipopt_output=args.verbose, progress=None if not args.quiet else False,
+                           overwrite=args.overwrite, profile=args.profile)
+    for warning in solution.warnings:
+        print(f"warning: {warning}")
+    print(solution.headline())
     print(f"outputs in {out}")
     return 0 if solution.success else 1

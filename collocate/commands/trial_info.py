@@ -13,8 +13,6 @@ from ..data import DataWarning, load_trial
 from ..data.processing import DEFAULT_THRESHOLD_N
 from ..errors import display_path
 
-HELP = "Summarise a trial: rates, spans, gait events, stance windows per leg, peak vertical GRF."
-
 
 def add_arguments(parser) -> None:
     parser.add_argument("--ik", required=True, help="IK coordinates (.mot/.sto)")

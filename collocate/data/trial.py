@@ -285,6 +285,18 @@ def _choose_mapping(grf, coords, mapping, external_loads, threshold_n) -> tuple[
     return _infer_mapping(grf, coords, threshold_n), "inferred from CoP z relative to pelvis_tz"
 
 
+def _warn_if_one_foot_gets_every_channel(mapping: dict[str, str], how: str, source) -> None:
+    """A :class:`DataWarning` when two or more channels go to one foot and none to the other (an ExternalLoads file
+    that applies both plates to the same calcaneus, say): the other foot would have no ground reaction."""
+    feet = set(mapping.values())
+    if len(mapping) >= 2 and len(feet) == 1:
+        foot = next(iter(feet))
+        other = "left" if foot == "right" else "right"
+        warnings.warn(f"{display_path(source)}: channel→foot mapping {how} applies every force channel "
+                      f"({', '.join(sorted(mapping))}) to the {foot} foot; the {other} foot gets no ground reaction "
+                      "(check the mapping)", DataWarning, stacklevel=3)
+
+
 def _feet(grf: GroundReactions, mapping: dict[str, str], threshold_n: float) -> dict[str, FootReaction]:
     feet = {}
     for foot in SIDES:
@@ -307,6 +319,7 @@ def load_trial(ik, grf, mapping=None, *, external_loads=None, mass_kg: float | N
     reactions = grf if isinstance(grf, GroundReactions) else _read_reactions(grf)
     _check_overlap(coords, reactions)
     chosen, how = _choose_mapping(reactions, coords, mapping, external_loads, threshold_n)
+    _warn_if_one_foot_gets_every_channel(chosen, how, reactions.source)
     feet = _feet(reactions, chosen, threshold_n)
     if not feet:
         raise DataError("no force channel is mapped to a foot", source=reactions.source, where="mapping")

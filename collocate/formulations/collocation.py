@@ -14,8 +14,10 @@ A formulation is anything with this shape (docs/architecture.md): ``build(proble
 from __future__ import annotations
 
 import os
+import sys
 import tempfile
 import time
+import warnings
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 
@@ -26,15 +28,17 @@ from ..problem.bounds import BoundContext
 from ..analysis.consistency import describe_trial_residuals, trial_residuals
 from ..model.contact_calibration import fit_sphere_offsets, with_sphere_offsets
 from ..conventions import GRAVITY
+from ..data import DataWarning
 from ..problem.goals import GoalContext
-from .ipopt import peak_memory_mb, run_ipopt
+from .ipopt import peak_memory_mb, progress_line, run_ipopt
 from ..model.model import Model
 from ..problem.description import Problem
-from ..problem.file import check_against_trial, load_problem_model, load_problem_trial, problem_error, resolve
+from ..problem.file import (check_against_trial, load_problem_model, load_problem_trial, problem_error, resolve,
+                            transient_warnings)
 from .profile import build_profile, format_profile
 from ..reference import measured_foot_forces, trial_inverse_dynamics, trial_kinematics, trial_knee_moments, trial_motion
 from .schemes import HERMITE_SIMPSON, TRAPEZOIDAL, HermiteSimpson, midpoint_states, scheme
-from .solution import Solution, write_outputs
+from .solution import Solution, check_output_folder, write_outputs
 from .transcription import Transcription, TrackingOCP, transcribe
 
 DEFAULT_THREADS = max(1, min(4, os.cpu_count() or 1))
@@ -67,6 +71,7 @@ class CollocationProblem:
     parallel: str = "thread"
     threads: int = DEFAULT_THREADS
     compile_kernels: bool = False
+    warnings: list = field(default_factory=list)  # why a result may not be trusted (trial data, filter transient)
 
     @property
     def build_seconds(self) -> float:
@@ -91,29 +96,38 @@ class CollocationProblem:
         if self.contact_calibration is not None:
             lines.append(self.contact_calibration.describe())
         lines.append(describe_trial_residuals(self.trial_residuals))
+        lines += [f"warning: {w}" for w in self.warnings]
         return "\n".join(lines)
 
     def __str__(self) -> str:
         return self.describe()
 
-    def solve(self, output_dir: str | os.PathLike | None = None, *, verbose: bool = True, warm_start: bool = True,
+    def solve(self, output_dir: str | os.PathLike | None = None, *, verbose: bool = True, ipopt_output: bool = False,
+              progress: bool | None = None, overwrite: bool = False, warm_start: bool = True,
               profile: bool = False) -> Solution:
-        """Run Ipopt; write the outputs into ``output_dir`` when given. Hermite–Simpson starts from the trapezoidal
-        solution on the same mesh (``warm_start``: from the IK guess it took 80–160 iterations on real data, against
-        9–48 for trapezoidal). ``profile``: print where the time went (always in ``Solution.profile``)."""
+        """Run Ipopt; write the outputs into ``output_dir`` when given — refused when it holds earlier outputs,
+        unless ``overwrite``. The full Ipopt log goes to ``output_dir/ipopt.log``; ``ipopt_output``: Ipopt's own
+        output on the terminal too; ``progress``: one line per solve updated in place (iteration, objective,
+        infeasibility, elapsed; default: when stdout is a terminal and Ipopt's output is off); ``verbose``: print
+        the result line at the end. Hermite–Simpson starts from the trapezoidal solution on the same mesh
+        (``warm_start``: from the IK guess it took 80–160 iterations on real data, against 9–48 for trapezoidal).
+        ``profile``: print where the time went (always in ``Solution.profile``)."""
         tr = self.transcription
         out = Path(output_dir) if output_dir is not None else None
         if out is not None:
+            check_output_folder(out, overwrite)
             out.mkdir(parents=True, exist_ok=True)
         options = dict(self.problem.solver)
-        if not verbose:
+        if not ipopt_output:
             options.setdefault("print_level", 0)
+        if progress is None:
+            progress = sys.stdout.isatty() and not ipopt_output
         warm_seconds = 0.0
         if isinstance(self.ocp.scheme, HermiteSimpson) and warm_start:
-            tr.x0, warm_seconds = _trapezoidal_warm_start(self, options)
+            tr.x0, warm_seconds = _trapezoidal_warm_start(self, options, progress)
         with tempfile.TemporaryDirectory() as scratch:
             log = out / "ipopt.log" if out is not None else Path(scratch) / "ipopt.log"
-            result = run_ipopt(tr, options, log)
+            result = run_ipopt(tr, options, log, progress=progress_line(self.ocp.scheme.name) if progress else None)
         stages = {**self.stages, "solver setup": result.setup_seconds}
         timings = build_profile(stages, result.stats, result.solve_seconds, result.iterations, result.timing,
                                 warm_seconds)
@@ -138,8 +152,14 @@ def build(problem: Problem, *, parallel: str = "thread", threads: int = DEFAULT_
     model = load_problem_model(problem)
     if not problem.resolved:
         problem = resolve(problem, model)
-    trial = load_problem_trial(problem)
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always", DataWarning)
+        trial = load_problem_trial(problem)
+    for other in (w for w in caught if not issubclass(w.category, DataWarning)):
+        warnings.warn_explicit(other.message, other.category, other.filename, other.lineno)
     start, end = check_against_trial(problem, trial)
+    notes = [str(w.message) for w in caught if issubclass(w.category, DataWarning)]
+    notes += transient_warnings(problem, trial, start, end)
     intervals = max(1, int(round((end - start) / problem.mesh_interval_s)))
     grid = np.linspace(start, end, REFERENCE_GRID_FACTOR * intervals + 1)
     floor_velocity = _floor_velocity(problem, model, trial, grid)
@@ -168,7 +188,7 @@ def build(problem: Problem, *, parallel: str = "thread", threads: int = DEFAULT_
     stages = {"problem and data": t1 - t0, "transcription": time.perf_counter() - t1}
     pre = {"time": grid, "kam": moments["kam"], "kfm": moments["kfm"], "stance": stance}
     built = CollocationProblem(problem, model, trial, start, end, intervals, pre, max(kfm_peaks), ocp, tr, stages,
-                               calibration, residuals, parallel, threads, compile_kernels)
+                               calibration, residuals, parallel, threads, compile_kernels, notes)
     if verbose:
         print(built.describe())
     return built
@@ -227,7 +247,7 @@ def _stance_in(stances, start, end) -> tuple[float, float]:
     return start, end
 
 
-def _trapezoidal_warm_start(built: CollocationProblem, options: dict) -> tuple[np.ndarray, float]:
+def _trapezoidal_warm_start(built: CollocationProblem, options: dict, progress: bool) -> tuple[np.ndarray, float]:
     """(initial guess, seconds) for Hermite–Simpson: the trapezoidal solution on the same mesh with q̈ re-derived
     from q̇, midpoints by the scheme's interpolants (cubic Hermite for q and q̇, linear for q̈ and e). Its solve
     time is added to the Hermite–Simpson time."""
@@ -235,7 +255,8 @@ def _trapezoidal_warm_start(built: CollocationProblem, options: dict) -> tuple[n
     tr = built.transcription
     trap = transcribe(replace(built.ocp, scheme=TRAPEZOIDAL), parallel=built.parallel, threads=built.threads,
                       compile_kernels=built.compile_kernels)
-    first = run_ipopt(trap, {**options, "print_level": 0})
+    first = run_ipopt(trap, {**options, "print_level": 0},
+                      progress=progress_line("trapezoidal warm start") if progress else None)
     if not first.success:
         return tr.x0, time.perf_counter() - t0
     v = trap.unpack(first.x)

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import os
 import resource
+import sys
 import time
 from dataclasses import dataclass, field
 
@@ -42,10 +43,60 @@ class IpoptResult:
     timing: dict = field(default_factory=dict)
 
 
+class IterationCallback(ca.Callback):
+    """Ipopt's per-iteration callback: calls ``report(iteration, objective, infeasibility, elapsed_s)`` with the
+    largest constraint violation max(lbg − g, g − ubg, 0) of the (scaled) NLP."""
+
+    def __init__(self, nx: int, lbg, ubg, report):
+        ca.Callback.__init__(self)
+        self.nx, self.lbg, self.ubg = nx, np.asarray(lbg, float), np.asarray(ubg, float)
+        self.report, self.iteration, self.start = report, 0, time.perf_counter()
+        self.construct("iteration_callback", {})
+
+    def get_n_in(self):
+        return ca.nlpsol_n_out()
+
+    def get_n_out(self):
+        return 1
+
+    def get_name_in(self, i):
+        return ca.nlpsol_out(i)
+
+    def get_name_out(self, i):
+        return "ret"
+
+    def get_sparsity_in(self, i):
+        n = {"x": self.nx, "lam_x": self.nx, "g": self.lbg.size, "lam_g": self.lbg.size, "f": 1}.get(ca.nlpsol_out(i))
+        return ca.Sparsity.dense(n, 1) if n is not None else ca.Sparsity(0, 0)
+
+    def eval(self, arg):
+        g = np.asarray(arg[2], float).ravel()
+        violation = float(np.max(np.maximum(np.maximum(self.lbg - g, g - self.ubg), 0.0), initial=0.0))
+        self.report(self.iteration, float(arg[1]), violation, time.perf_counter() - self.start)
+        self.iteration += 1
+        return [0]
+
+
+def progress_line(label: str, stream=None):
+    """A ``report`` for :class:`IterationCallback` that rewrites one line in place on a terminal: iteration,
+    objective, infeasibility, elapsed seconds. ``finish()`` on the returned function ends the line."""
+    stream = stream or sys.stdout
+
+    def report(iteration, objective, infeasibility, elapsed_s):
+        stream.write(f"\r{label}: iteration {iteration:4d}  objective {objective:11.6g}  infeasibility "
+                     f"{infeasibility:8.2e}  {elapsed_s:6.1f} s ")
+        stream.flush()
+
+    report.finish = lambda: (stream.write("\n"), stream.flush())
+    return report
+
+
 def run_ipopt(tr, options: dict | None = None, log_file: str | os.PathLike | None = None,
-              print_time: bool = False) -> IpoptResult:
+              print_time: bool = False, progress=None) -> IpoptResult:
     """Solve the transcribed NLP ``tr`` with Ipopt (exact Hessian by default). With a ``log_file`` the full Ipopt
-    log, timing statistics included, is written there and read back into ``IpoptResult.timing``."""
+    log, timing statistics included, is written there and read back into ``IpoptResult.timing``. ``progress``:
+    ``report(iteration, objective, infeasibility, elapsed_s)`` called after every iteration (e.g.
+    :func:`progress_line`)."""
     # MUMPS's BLAS (CasADi's OpenBLAS, loaded with the Ipopt plugin) threads spin on this machine's 2 cores: one
     # BLAS thread made the RCNL trapezoidal solve 1.40 s instead of 1.62-1.87 s. Set before the first Ipopt of
     # the process (OpenBLAS reads it when it loads); an explicit OPENBLAS_NUM_THREADS wins.
@@ -56,10 +107,16 @@ def run_ipopt(tr, options: dict | None = None, log_file: str | os.PathLike | Non
         ipopt["file_print_level"] = 5
         ipopt.setdefault("print_timing_statistics", "yes")
     t_setup = time.perf_counter()
-    solver = ca.nlpsol("solver", "ipopt", tr.nlp, {**tr.derivatives, "ipopt": ipopt, "print_time": print_time})
+    extra = {}
+    if progress is not None:
+        extra["iteration_callback"] = IterationCallback(tr.x0.size, tr.lbg, tr.ubg, progress)
+    solver = ca.nlpsol("solver", "ipopt", tr.nlp, {**tr.derivatives, "ipopt": ipopt, "print_time": print_time,
+                                                   **extra})
     t0 = time.perf_counter()
     sol = solver(x0=tr.x0, lbx=tr.lbx, ubx=tr.ubx, lbg=tr.lbg, ubg=tr.ubg)
     elapsed = time.perf_counter() - t0
+    if hasattr(progress, "finish"):
+        progress.finish()
     stats = solver.stats()
     return IpoptResult(np.array(sol["x"]).ravel(), stats.get("return_status", "unknown"),
                        bool(stats.get("success", False)), int(stats.get("iter_count", -1)), elapsed,

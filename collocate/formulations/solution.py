@@ -21,7 +21,7 @@ import mujoco
 import numpy as np
 
 from .. import __version__
-from ..analysis import summaries as analysis, mechanics
+from ..analysis import mechanics, summaries
 from ..analysis.consistency import consistency_check
 from ..conventions import GRAVITY
 from ..data import Table, grf_table, write_external_loads, write_storage
@@ -78,6 +78,11 @@ class Solution:
     @property
     def model(self):
         return self.setup.model
+
+    @property
+    def warnings(self) -> list:
+        """Why the result may not be trusted (:attr:`CollocationProblem.warnings`), as sentences."""
+        return list(self.setup.warnings)
 
     @property
     def mesh(self) -> np.ndarray:
@@ -197,6 +202,18 @@ def _table(times, labels, columns) -> Table:
                  in_degrees=False)
 
 
+#: the files that mark a folder as holding a solve's outputs
+OUTPUT_MARKERS = ("summary.json", "states.sto", "knee_moments.sto")
+
+
+def check_output_folder(out: Path, overwrite: bool = False) -> None:
+    """Refuse to write into a folder that holds earlier outputs (:data:`OUTPUT_MARKERS`), unless ``overwrite``."""
+    found = [name for name in OUTPUT_MARKERS if (Path(out) / name).is_file()]
+    if found and not overwrite:
+        raise CollocateError(f"the output folder holds earlier outputs ({', '.join(found)}); choose another -o, or "
+                             "give --overwrite to replace them", source=str(out))
+
+
 def write_outputs(solution: Solution, out: Path) -> None:
     """Write every output file of a solve into ``out`` (see the module docstring)."""
     model = solution.model
@@ -246,13 +263,13 @@ def write_reproduction(solution: Solution, out: Path) -> dict:
 
 
 def _analysis(model, pre, post, problem) -> dict:
-    """``analysis.summarize`` at the problem's event threshold; when either motion's affected foot is already
+    """``summaries.summarize`` at the problem's event threshold; when either motion's affected foot is already
     loaded above it at the window's first point (a contact model touching early has no heel strike in the
     window), the threshold is raised for both motions to the next 5 N above that load, and recorded."""
     side, threshold = problem.affected_side, problem.event_threshold_n
     start_load = max(float(m.foot(side).force[0, 1]) for m in (pre, post))
     used = threshold if start_load <= threshold else 5.0 * math.floor(start_load / 5.0 + 1.0)
-    out = analysis.summarize(model, pre, post, side, problem.height_m, problem.mass_kg, used)
+    out = summaries.summarize(model, pre, post, side, problem.height_m, problem.mass_kg, used)
     out["event_threshold_n"] = used
     if used != threshold:
         out["note"] = (f"event threshold raised from {threshold:g} N to {used:g} N: the {side} foot carries "
@@ -266,6 +283,7 @@ def summary_dict(solution: Solution, log: Path | None = None) -> dict:
     peaks = solution.peak_summary()
     return {
         "status": "success" if solution.success else solution.status,
+        "warnings": solution.warnings,
         "solver_status": solution.status,
         "iterations": solution.iterations,
         "objective": solution.objective,
@@ -277,6 +295,7 @@ def summary_dict(solution: Solution, log: Path | None = None) -> dict:
         "trial_residuals": solution.setup.trial_residuals,
         "floor_velocity_m_s": [float(v) for v in solution.floor_velocity],
         "window_s": [solution.setup.start, solution.setup.end],
+        "stance_s": [float(t) for t in solution.setup.knee_moments_pre["stance"]],  # the trial's affected stance
         "contact_calibration": (None if solution.setup.contact_calibration is None
                                 else solution.setup.contact_calibration.summary()),
         "transcription": sizes,

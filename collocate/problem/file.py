@@ -37,6 +37,7 @@ MODEL_SUFFIXES = (".xml", ".osim")
 _VALIDATOR = Draft202012Validator(SCHEMA)
 _GLOB = re.compile(r"[*?\[]")
 _PLACEHOLDER = re.compile(r"\{[^{}]*\}")
+_KNEE_DOF = re.compile(r"knee_(adduction|rotation)_[rl]")  # added to an .osim by model.add_knee_dofs
 
 
 def coordinate_groups(side: str) -> dict[str, tuple[str, ...]]:
@@ -165,6 +166,12 @@ def _join(parts) -> str:
     return "".join(f"[{p}]" if isinstance(p, int) else (f".{p}" if i else p) for i, p in enumerate(parts))
 
 
+#: fields that are a path or a map with a ``path`` and import options: ``--set FIELD=PATH.osim`` on the map form sets
+#: its path and keeps the options (``--set model=my.osim`` keeps ``model.add_knee_dofs``); an MJCF path, to which
+#: import options do not apply, replaces the map
+PATH_OR_MAP_FIELDS = ("model",)
+
+
 def apply_overrides(data: dict, overrides, locations: dict, source=None) -> None:
     """Apply ``FIELD=VALUE`` overrides (``--set``) to the parsed file; values are parsed as YAML."""
     for text in overrides:
@@ -177,6 +184,9 @@ def apply_overrides(data: dict, overrides, locations: dict, source=None) -> None
             value = _string_keys(yaml.load(raw, Loader=_Loader)) if raw.strip() else None
         except yaml.YAMLError:
             value = raw
+        if key in PATH_OR_MAP_FIELDS and isinstance(value, str) and value.lower().endswith(".osim") \
+                and isinstance(data.get(key), dict):
+            key = f"{key}.path"
         _set(data, key, value, source)
         for path in [p for p in locations if p == key or p.startswith((key + ".", key + "["))]:
             del locations[path]
@@ -456,6 +466,11 @@ class _Names:
         model = display_path(self.problem.model)
         if text in self.groups or _GLOB.search(text):
             raise problem_error(self.problem, field, f"pattern {shown} matches no {self.kind} of {model}")
+        if _KNEE_DOF.fullmatch(text) and str(self.problem.model).lower().endswith(".osim") \
+                and not self.problem.import_options.get("add_knee_dofs"):
+            raise problem_error(self.problem, field, f"unknown {self.kind} {shown} in {model}: the .osim has no "
+                                f"{text.rsplit('_', 1)[0]} coordinate; it is added on import with "
+                                "model.add_knee_dofs: true (--set model.add_knee_dofs=true)")
         close = difflib.get_close_matches(text, self.names, n=3)
         allowed = f"did you mean {', '.join(close)}?" if close else f"{self.kind}s: {', '.join(self.names)}"
         raise problem_error(self.problem, field, f"unknown {self.kind} {shown} in {model}; {allowed}")
@@ -545,15 +560,48 @@ def load_problem_trial(problem: Problem):
 
 
 def window_times(problem: Problem, trial) -> tuple[float, float]:
-    """The window (t0, t1) in s: explicit, or from the affected leg's gait events."""
+    """The window (t0, t1) in s: explicit, or from the affected leg's gait events. When the asked stance has no
+    complete window, the error lists the complete stances of both legs with their times and names the settings
+    that would work."""
     w = problem.window
     if w.start is not None:
         return float(w.start), float(w.end)
-    try:
-        return trial.window(problem.affected_side, w.stance, threshold_n=problem.event_threshold_n,
-                            before_s=w.before_s, after_s=w.after_s)
-    except DataError as exc:
-        raise problem_error(problem, "window.stance", exc.detail) from None
+    side, threshold = problem.affected_side, problem.event_threshold_n
+    windows = trial.windows(side, threshold, w.before_s, w.after_s)
+    if -len(windows) <= w.stance < len(windows):
+        return windows[w.stance]
+    raise problem_error(problem, "window.stance", _no_window_message(problem, trial))
+
+
+def _stances_text(trial, side: str, threshold: float) -> str:
+    stances = trial.events(side, threshold).stances() if side in trial.feet else []
+    return ", ".join(f"{hs:.3f}–{to:.3f} s" for hs, to in stances) or "none"
+
+
+def _no_window_message(problem: Problem, trial) -> str:
+    """Why stance ``window.stance`` of the affected leg has no window, and what would give one."""
+    w, side, threshold = problem.window, problem.affected_side, problem.event_threshold_n
+    other = problem.unaffected_side
+    lo, hi = trial.span
+    have = trial.windows(side, threshold, w.before_s, w.after_s)
+    text = (f"{side} leg: {len(have)} complete stance window(s) (heel strike − {w.before_s:g} s … toe-off + "
+            f"{w.after_s:g} s inside the data {lo:g}–{hi:g} s), window {w.stance} requested. Complete stances "
+            f"(vertical GRF > {threshold:g} N): {side} {_stances_text(trial, side, threshold)}; "
+            f"{other} {_stances_text(trial, other, threshold)}")
+    hints = []
+    if have:
+        hints.append(f"--set window.stance={len(have) - 1} (the last one)")
+    if other in trial.feet and trial.windows(other, threshold, w.before_s, w.after_s):
+        hints.append(f"--set participant.affected_side={other}")
+    for hs, to in trial.events(side, threshold).stances() if side in trial.feet else []:
+        if hs - w.before_s < lo and to + w.after_s <= hi:
+            hints.append(f"--set window.before_s={max(0.0, hs - lo):.3f} (the stance starts {hs - lo:.3f} s into "
+                         "the data)")
+        if to + w.after_s > hi and hs - w.before_s >= lo:
+            hints.append(f"--set window.after_s={max(0.0, hi - to):.3f} (the stance ends {hi - to:.3f} s before the "
+                         "data)")
+    hints.append(f"an explicit window: --set 'window={{start_s: {lo:g}, end_s: {hi:g}}}'")
+    return text + ". What would work: " + "; ".join(hints)
 
 
 def check_against_trial(problem: Problem, trial) -> tuple[float, float]:
@@ -571,3 +619,28 @@ def check_against_trial(problem: Problem, trial) -> tuple[float, float]:
         field = "window.start_s" if t0 < lo - 1e-9 else "window.end_s"
         raise problem_error(problem, field, f"window {t0:g}–{t1:g} s is not inside the data {lo:g}–{hi:g} s of {ik}")
     return t0, t1
+
+
+def transient_warnings(problem: Problem, trial, start: float, end: float) -> list[str]:
+    """Warnings for gait events of the affected leg inside the window [start, end] (s) that lie within one period
+    of the filter's cut-off (1/cutoff_hz s) of either end of the IK record: there the filtered kinematics, and the
+    knee moments from them, lean on the filter's padding rather than on data."""
+    cutoff = problem.filter.cutoff_hz
+    if cutoff is None:
+        return []
+    settle = 1.0 / cutoff
+    time = np.asarray(trial.coordinates.time, float)
+    ik = display_path(problem.ik)
+    events = trial.events(problem.affected_side, problem.event_threshold_n)
+    out = []
+    for kind, times in (("heel strike", events.heel_strike), ("toe-off", events.toe_off)):
+        for t in np.asarray(times, float):
+            if not start - 1e-9 <= t <= end + 1e-9:
+                continue
+            if t - time[0] < settle or time[-1] - t < settle:
+                edge = "after the start" if t - time[0] < settle else "before the end"
+                gap = t - time[0] if t - time[0] < settle else time[-1] - t
+                out.append(f"{problem.affected_side} {kind} at {t:.3f} s is {gap:.3f} s {edge} of {ik}, inside the "
+                           f"{cutoff:g} Hz filter's transient ({settle:.3f} s = 1/cut-off): the kinematics and the "
+                           "knee moments there lean on the filter's padding (trial.filter, or another stance)")
+    return out

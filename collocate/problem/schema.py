@@ -8,6 +8,7 @@ suffix are in model units (rad for hinges, m for slides). See ``docs/problem-fil
 
 from __future__ import annotations
 
+from ..data.processing import DEFAULT_CUTOFF_HZ, DEFAULT_ORDER
 from .goals import goals_schema
 
 PLACEHOLDERS = ("{affected}", "{unaffected}")
@@ -80,9 +81,9 @@ SCHEMA: dict = {
                                   {"type": "object", "description": "channel → foot",
                                    "additionalProperties": {"enum": ["right", "left", "r", "l"]}}]},
             "filter": _obj("low-pass Butterworth filter of the IK coordinates (zero lag)", {
-                "cutoff_hz": {"type": ["number", "null"], "exclusiveMinimum": 0, "default": 6.0,
+                "cutoff_hz": {"type": ["number", "null"], "exclusiveMinimum": 0, "default": DEFAULT_CUTOFF_HZ,
                               "description": "cut-off frequency in Hz; null: no filtering"},
-                "order": {"type": "integer", "minimum": 1, "default": 4, "description": "filter order"},
+                "order": {"type": "integer", "minimum": 1, "default": DEFAULT_ORDER, "description": "filter order"},
             }, default={}),
             "event_threshold_n": _num("vertical ground reaction threshold in N for heel strike / toe-off",
                                       exclusiveMinimum=0, default=20.0),
