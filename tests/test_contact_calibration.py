@@ -11,7 +11,9 @@ import mujoco
 import numpy as np
 import pytest
 
-from collocate.model.contact_calibration import fit_sphere_offsets, with_sphere_offsets
+from collocate.analysis.trust import calibration_limit_warnings
+from collocate.model.contact_calibration import (MAX_HORIZONTAL_OFFSET_M, MAX_VERTICAL_OFFSET_M, fit_sphere_offsets,
+                                                 with_sphere_offsets)
 from collocate.errors import ModelError
 from collocate.model import load_model
 
@@ -126,3 +128,17 @@ def test_calibrated_model_shares_the_compiled_kernels(gait3d):
         generic = gait3d.dynamics_residual_function(q[k], qd[k], qdd[k], np.zeros(3))
         np.testing.assert_allclose(np.array(fed), np.array(own), rtol=1e-12, atol=1e-9)
         assert np.max(np.abs(np.array(own) - np.array(generic))) > 1.0  # N or N·m: the move matters
+
+
+def test_spheres_pushed_to_the_limits_are_warned_about(gait3d):
+    """issue 18: the fit of spheres that are really up to 1 cm off, allowed only 3 mm, ends at its limits and says
+    so; allowed the default 3 / 4 cm, it does not."""
+    truth = {s.name: np.array([0.01, -0.008, 0.006]) for s in gait3d.contact_spheres}
+    q, qd = _rocking_motion(gait3d)
+    measured = _foot_vertical_forces(with_sphere_offsets(gait3d, truth), q, qd)
+    tight = fit_sphere_offsets(gait3d, q, qd, measured, BODY_WEIGHT, max_horizontal_m=0.003, max_vertical_m=0.003,
+                               regularization=0.0)
+    found = calibration_limit_warnings(tight.offsets, 0.003, 0.003)
+    assert len(found) == 1 and "to its limits" in found[0]
+    free = fit_sphere_offsets(gait3d, q, qd, measured, BODY_WEIGHT, regularization=0.0)
+    assert calibration_limit_warnings(free.offsets, MAX_HORIZONTAL_OFFSET_M, MAX_VERTICAL_OFFSET_M) == []

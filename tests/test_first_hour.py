@@ -3,6 +3,7 @@ that was reported and passing now. The numbers in the test names are the issue's
 
 from __future__ import annotations
 
+import html
 import json
 import re
 import types
@@ -224,3 +225,14 @@ def test_10_heel_strike_inside_the_filter_transient_warns(shared_data, tmp_path,
     assert "warning: right heel strike at 0.150 s" in capsys.readouterr().out
     assert any("filter's transient" in w for w in json.loads((out / "summary.json").read_text())["warnings"])
     assert Path(out / "summary.json").is_file()
+
+
+def test_report_shows_every_warning_of_the_runs(two_schemes):
+    """issue 18 item 4: the warnings of summary.json reach the report's headline."""
+    folders, text = two_schemes
+    shown = 0
+    for folder in folders:
+        for warning in json.loads((folder / "summary.json").read_text())["warnings"]:
+            assert html.escape(warning) in text or warning in text
+            shown += 1
+    assert shown >= 2  # 3 iterations from the IK guess: the stance foot's fit is far from the plates

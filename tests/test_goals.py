@@ -122,3 +122,14 @@ def test_cop_tracking_brings_the_cop_closer_to_the_plates(rcnl_cop, shared_data)
     for side in ("right", "left"):
         assert on[side] < 0.75 * off[side], (side, off[side], on[side])
         assert on[side] == pytest.approx(rcnl_cop["on"][1]["tracking_quality"]["cop_rms_mm"][side], rel=0.05)
+
+
+def test_stance_foot_fit_warnings(rcnl_cop):
+    """issue 18: tracking only, the stance foot's CoP is 38.5 mm RMS from the plates (> 30 mm: warned) and its
+    vertical GRF 9.4 % BW (≤ 10 %: not); with CoP tracking (1e4) the CoP is 21.8 mm (not warned) and the vertical
+    GRF 16.9 % BW (warned). The warnings are in summary.json."""
+    off, on = (rcnl_cop[k][1]["warnings"] for k in ("off", "on"))
+    cop = lambda found: [w for w in found if "CoP is" in w]  # noqa: E731
+    grf = lambda found: [w for w in found if "vertical GRF is" in w]  # noqa: E731
+    assert len(cop(off)) == 1 and not grf(off)
+    assert not cop(on) and len(grf(on)) == 1

@@ -402,6 +402,7 @@ overflow:auto;max-height:30em}ul.headline li{margin:0.2em 0}.note{color:#8a4b00}
 def _notes(results) -> str:
     notes = [f"{r.name}: {r.analysis['note']}" for r in results if r.analysis.get("note")]
     notes += [f"{r.name}: analysis failed: {r.analysis['error']}" for r in results if r.analysis.get("error")]
+    notes += [f"{r.name}: warning: {w}" for r in results for w in r.summary.get("warnings", [])]
     return "".join(f"<p class='note'>{_e(n)}</p>" for n in notes)
 
 

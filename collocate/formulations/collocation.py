@@ -23,7 +23,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..analysis import mechanics
+from ..analysis import mechanics, trust
 from ..problem.bounds import BoundContext
 from ..analysis.consistency import describe_trial_residuals, trial_residuals
 from ..model.contact_calibration import fit_sphere_offsets, with_sphere_offsets
@@ -167,6 +167,7 @@ def build(problem: Problem, *, parallel: str = "thread", threads: int = DEFAULT_
     if problem.calibrate_contact:
         times = np.linspace(start, end, 2 * intervals + 1)  # half the mesh interval
         model, calibration = calibrate_contact(problem, model, trial, times, floor_velocity)
+        notes += trust.calibration_limit_warnings(calibration.offsets, *problem.calibration_max_offset_m)
     tau = trial_inverse_dynamics(model, trial, grid, problem.filter)
     moments = trial_knee_moments(model, trial, grid, problem.filter, problem.affected_side, tau)
     residuals = trial_residuals(model, grid, tau, problem.mass_kg * GRAVITY, problem.height_m)

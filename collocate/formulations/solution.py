@@ -21,7 +21,7 @@ import mujoco
 import numpy as np
 
 from .. import __version__
-from ..analysis import mechanics, summaries
+from ..analysis import mechanics, summaries, trust
 from ..analysis.consistency import consistency_check
 from ..conventions import GRAVITY
 from ..data import Table, grf_table, write_external_loads, write_storage
@@ -81,8 +81,18 @@ class Solution:
 
     @property
     def warnings(self) -> list:
-        """Why the result may not be trusted (:attr:`CollocationProblem.warnings`), as sentences."""
-        return list(self.setup.warnings)
+        """Why the result may not be trusted, as sentences: the build's (:attr:`CollocationProblem.warnings`: trial
+        data, filter transient, contact calibration at its limits), then the result's (stance-foot GRF or CoP far
+        from the plates, the largest change in a coordinate the IK lacks; :mod:`collocate.analysis.trust`)."""
+        return list(self.setup.warnings) + self._once("result_warnings", self._result_warnings)
+
+    def _result_warnings(self) -> list:
+        side = self.setup.problem.affected_side
+        hinge = [i for i, c in enumerate(self.model.coordinates) if c.kind == "hinge"]
+        change = np.degrees(np.mean(self.q[:, hinge] - self.setup.ocp.reference(self.times)[0][:, hinge], axis=0))
+        return (trust.grf_fit_warnings(self.tracking_quality(), side)
+                + trust.untracked_change_warnings([self.model.coordinate_names[i] for i in hinge], change,
+                                                  self.setup.trial.coordinate_names))
 
     @property
     def mesh(self) -> np.ndarray:

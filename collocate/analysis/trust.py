@@ -1,0 +1,59 @@
+"""When a result should not be trusted as it stands: checks that turn into the sentences of
+``summary.json["warnings"]`` (also printed by ``collocate solve`` and shown by the report). Thresholds are
+documented here and in docs/validation.md."""
+
+from __future__ import annotations
+
+import numpy as np
+
+#: a fitted contact sphere this close to its offset limit (fraction of the limit) is "at the limit"
+AT_LIMIT = 0.99
+#: % body weight RMS: stance-foot vertical GRF farther than this from the plates is not a faithful stand-in
+STANCE_VERTICAL_GRF_WARN_PCT_BW = 10.0
+#: mm RMS: stance-foot CoP farther than this from the plates (where both loads exceed 100 N)
+STANCE_COP_WARN_MM = 30.0
+#: deg: a mean coordinate change smaller than this is not a design's "largest change"
+CHANGE_WARN_DEG = 1.0
+
+
+def calibration_limit_warnings(offsets: dict, max_horizontal_m: float, max_vertical_m: float) -> list[str]:
+    """Spheres the contact calibration moved to its limits (``offsets``: sphere → (dx, dy, dz) m, body frame; y is
+    normal to the sole): the fit wanted them farther, so the generic spheres may not suit this foot."""
+    limits = np.array([max_horizontal_m, max_vertical_m, max_horizontal_m])
+    at = [name for name, d in offsets.items() if np.any(np.abs(np.asarray(d, float)) >= AT_LIMIT * limits)]
+    if not at:
+        return []
+    return [f"contact calibration moved {len(at)} of {len(offsets)} spheres to its limits ({', '.join(at[:4])}"
+            f"{', …' if len(at) > 4 else ''}; ±{1000 * max_horizontal_m:.0f} mm along/across the foot, "
+            f"±{1000 * max_vertical_m:.0f} mm normal to the sole): the fit wanted them farther, so the contact may "
+            "not suit this foot (contact_calibration.max_horizontal_offset_m / max_vertical_offset_m)"]
+
+
+def grf_fit_warnings(quality: dict, side: str) -> list[str]:
+    """The stance foot's vertical GRF or CoP farther from the plates than the documented thresholds
+    (``quality``: ``summary.json["tracking_quality"]``)."""
+    out = []
+    vertical = quality["vertical_grf_rms_pct_bw"].get(side)
+    cop = quality["cop_rms_mm"].get(side)
+    if vertical is not None and vertical > STANCE_VERTICAL_GRF_WARN_PCT_BW:
+        out.append(f"the {side} (stance) foot's simulated vertical GRF is {vertical:.1f} % BW RMS from the plates "
+                   f"(> {STANCE_VERTICAL_GRF_WARN_PCT_BW:g} %): part of any knee-moment change is contact-model error")
+    if cop is not None and np.isfinite(cop) and cop > STANCE_COP_WARN_MM:
+        out.append(f"the {side} (stance) foot's simulated CoP is {cop:.0f} mm RMS from the plates (> "
+                   f"{STANCE_COP_WARN_MM:g} mm): the knee moments' lever arms differ from the measured ones "
+                   "(goals.cop_tracking)")
+    return out
+
+
+def untracked_change_warnings(names, delta_deg, measured_names) -> list[str]:
+    """The largest mean change post − pre (deg, over the window, rotational coordinates ``names``) lies in a
+    coordinate the trial's IK does not have (one the import added, e.g. knee adduction): not a change a patient
+    can be taught from the measured kinematics."""
+    delta = np.abs(np.asarray(delta_deg, float))
+    if not delta.size:
+        return []
+    k = int(np.argmax(delta))
+    if delta[k] < CHANGE_WARN_DEG or names[k] in set(measured_names):
+        return []
+    return [f"the largest change ({np.asarray(delta_deg, float)[k]:+.1f}° mean over the window) is in {names[k]}, "
+            "a coordinate the trial's IK does not have (added on import): it is the model's, not a measured one"]

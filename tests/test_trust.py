@@ -1,0 +1,19 @@
+"""The result warnings of collocate.analysis.trust that need no solve (issue 18 item 4; the others are tested
+where their data are: tests/test_goals.py, tests/test_contact_calibration.py, tests/test_first_hour.py)."""
+
+from __future__ import annotations
+
+from collocate.analysis.trust import untracked_change_warnings
+
+NAMES = ["hip_flexion_r", "knee_angle_r", "knee_adduction_r", "ankle_angle_r"]
+MEASURED = ["hip_flexion_r", "knee_angle_r", "ankle_angle_r"]  # the IK has no knee adduction
+
+
+def test_largest_change_in_a_coordinate_the_ik_lacks_warns():
+    found = untracked_change_warnings(NAMES, [0.4, -0.9, 2.6, 0.2], MEASURED)
+    assert len(found) == 1 and "knee_adduction_r" in found[0] and "+2.6°" in found[0]
+
+
+def test_largest_change_in_a_measured_coordinate_does_not_warn():
+    assert untracked_change_warnings(NAMES, [3.1, -0.9, 2.6, 0.2], MEASURED) == []
+    assert untracked_change_warnings(NAMES, [0.1, 0.2, 0.9, 0.1], MEASURED) == []  # below 1°: no design change
