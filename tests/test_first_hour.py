@@ -107,8 +107,10 @@ def test_4_5_quiet_run_prints_the_result_line_and_refuses_to_overwrite(shared_da
     out = tmp_path / "run"
     code, printed = _solve_cli(capsys, out, "--quiet")
     assert code == 1  # 3 iterations: not converged, outputs written all the same
-    lines = printed.out.strip().splitlines()
+    lines = [line for line in printed.out.strip().splitlines() if not line.startswith("warning: ")]
     assert len(lines) == 2 and "after 3 iterations" in lines[0] and lines[1] == f"outputs in {out}"
+    warned = [line for line in printed.out.splitlines() if line.startswith("warning: ")]
+    assert warned == [f"warning: {w}" for w in json.loads((out / "summary.json").read_text())["warnings"]]
     assert "This is Ipopt" not in printed.out
     log = (out / "ipopt.log").read_text()
     assert "This is Ipopt" in log and re.search(r"^\s+3\s+\S+", log, flags=re.M)  # the full log, iteration 3

@@ -102,6 +102,8 @@ def run_ipopt(tr, options: dict | None = None, log_file: str | os.PathLike | Non
     # the process (OpenBLAS reads it when it loads); an explicit OPENBLAS_NUM_THREADS wins.
     os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
     ipopt = {**IPOPT_DEFAULTS, **(options or {})}
+    if ipopt.get("print_level") == 0:
+        ipopt.setdefault("sb", "yes")  # no Ipopt banner on a quiet terminal (the log file keeps its header)
     if log_file is not None:
         ipopt["output_file"] = os.fspath(log_file)
         ipopt["file_print_level"] = 5

@@ -105,7 +105,6 @@ class Transcription:
     cost_terms: ca.Function | None = None  # x -> one output per goal (its integral), named by the goal's key
     build_seconds: float = 0.0
     derivatives: dict = field(default_factory=dict)  # nlpsol's grad_f, jac_g, hess_lag (exact, assembled)
-    warm_start_seconds: float = 0.0  # time spent computing x0 by another solve (Hermite–Simpson from trapezoidal)
 
     @property
     def n(self) -> int:
@@ -210,9 +209,7 @@ def derivative_kernels(kernel: ca.Function) -> dict:
     xs, ref, par = (ca.SX.sym(name, kernel.size1_in(i)) for i, name in enumerate(("x", "ref", "par")))
     lam, sigma = ca.SX.sym("lam", kernel.size1_out(0)), ca.SX.sym("sigma")
     dyn, *terms = kernel.call([xs, ref, par])
-    integrand = ca.SX(1, 1)
-    for term in terms:
-        integrand = term if integrand.is_zero() else integrand + term
+    integrand = sum(terms[1:], terms[0]) if terms else ca.SX(1, 1)  # goals in GOALS order
     return {
         "jacobian": ca.Function("point_jacobian", [xs, ref, par], [dyn, ca.jacobian(dyn, xs)]),
         "gradient": ca.Function("point_gradient", [xs, ref, par], [integrand, ca.gradient(integrand, xs)]),
