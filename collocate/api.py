@@ -23,11 +23,11 @@ def build(problem, overrides=(), **options) -> collocation.CollocationProblem:
 
 def solve(problem, output_dir: str | os.PathLike | None = None, overrides=(), *, verbose: bool = True,
           ipopt_output: bool = False, overwrite: bool = False, warm_start: bool = True, profile: bool = False,
-          **options):
+          simulated_baseline: bool = True, **options):
     """``collocate.solve``: :func:`build`, then solve; outputs go to ``output_dir`` when given (refused when it holds
     earlier outputs, unless ``overwrite``). ``verbose``: print the built problem and the result line;
     ``ipopt_output``: Ipopt's own log on the terminal. Returns the
     :class:`~collocate.formulations.solution.Solution`."""
     built = collocation.build(_problem(problem, overrides), verbose=verbose, **options)
     return built.solve(output_dir, verbose=verbose, ipopt_output=ipopt_output, overwrite=overwrite,
-                       warm_start=warm_start, profile=profile)
+                       warm_start=warm_start, profile=profile, simulated_baseline=simulated_baseline)

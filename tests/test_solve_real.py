@@ -356,3 +356,26 @@ def test_model_without_knee_adduction_reports_the_grf_kam(tmp_path, shared_data)
     id_peaks = mechanics.peaks(pre["time"], pre["kam"], *pre["stance"])
     for grf_peak, id_peak in zip(summary["kam_peaks_nm"]["pre"], id_peaks):
         assert grf_peak == pytest.approx(id_peak, rel=0.08)
+
+
+def test_simulated_baseline_is_the_tracking_only_solve(rcnl_kam, rcnl_tracking):
+    """issue 18 item 1: the KAM solve's simulated baseline (the same OCP with the knee penalties taken off inside
+    the formulation) equals an independent tracking-only solve posed from the problem file
+    (goals.effort.factors={}); knee_moments.sto's sim_pre columns are that solve's post curves, and the outcome
+    against it uses its peaks."""
+    _, kam, kam_out = rcnl_kam
+    _, tracking, tracking_out = rcnl_tracking
+    base = kam["simulated_baseline"]
+    assert base["status"] == "success" and tracking["status"] == "success"
+    assert base["objective"] == pytest.approx(tracking["objective"], rel=1e-8)
+    assert base["kam_peaks_nm"] == pytest.approx(tracking["kam_peaks_nm"]["post"], rel=1e-6)
+    assert base["kfm_peaks_nm"] == pytest.approx(tracking["kfm_peaks_nm"]["post"], rel=1e-6)
+    ours, theirs = read_storage(kam_out / "knee_moments.sto"), read_storage(tracking_out / "knee_moments.sto")
+    for m in ("kam", "kfm"):
+        np.testing.assert_allclose(ours.column(f"{m}_sim_pre"), theirs.column(f"{m}_post"), rtol=1e-6, atol=1e-6)
+    hs, to = kam["stance_s"]
+    sim = mechanics.peaks(ours.time, ours.column("kam_sim_pre"), hs, to)
+    post = mechanics.peaks(ours.time, ours.column("kam_post"), hs, to)
+    expected = [100 * (a - b) / a for a, b in zip(sim, post)]
+    assert kam["outcome"]["vs_simulated"]["kam_reduction_pct"] == pytest.approx(expected, rel=1e-9)
+    assert "simulated_baseline" not in tracking  # tracking only: it is its own baseline

@@ -23,6 +23,9 @@ def add_arguments(parser):
                       help="print only the result line (no problem summary, no progress line)")
     talk.add_argument("--verbose", action="store_true",
                       help="show Ipopt's own iteration log (always written to ipopt.log in the output folder)")
+    parser.add_argument("--no-simulated-baseline", action="store_true",
+                        help="skip the simulated baseline (the same problem without the design's knee penalties, "
+                             "solved by default so that changes are also reported against the same model and mesh)")
     parser.add_argument("--compile-kernels", action="store_true",
                         help="evaluate the per-point derivative kernels as compiled C (built once per model with "
                              "the C compiler, minutes; cached in $COLLOCATE_CACHE or ~/.cache/collocate)")
@@ -42,7 +45,8 @@ def run(args) -> int:
     built = build(problem, parallel="thread" if threads > 1 else "serial", threads=threads,
                   compile_kernels=args.compile_kernels, verbose=not args.quiet)
     solution = built.solve(out, verbose=False, ipopt_output=args.verbose, progress=None if not args.quiet else False,
-                           overwrite=args.overwrite, profile=args.profile)
+                           overwrite=args.overwrite, profile=args.profile,
+                           simulated_baseline=not args.no_simulated_baseline)
     for warning in solution.warnings:
         print(f"warning: {warning}")
     print(solution.headline())

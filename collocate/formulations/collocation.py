@@ -24,12 +24,12 @@ from pathlib import Path
 import numpy as np
 
 from ..analysis import mechanics, trust
-from ..problem.bounds import BoundContext
+from ..problem.bounds import BoundContext, KneeFlexionMomentCeiling
 from ..analysis.consistency import describe_trial_residuals, trial_residuals
 from ..model.contact_calibration import fit_sphere_offsets, with_sphere_offsets
 from ..conventions import GRAVITY
 from ..data import DataWarning
-from ..problem.goals import GoalContext
+from ..problem.goals import Effort, GoalContext
 from .ipopt import peak_memory_mb, progress_line, run_ipopt
 from ..model.model import Model
 from ..problem.description import Problem
@@ -104,14 +104,16 @@ class CollocationProblem:
 
     def solve(self, output_dir: str | os.PathLike | None = None, *, verbose: bool = True, ipopt_output: bool = False,
               progress: bool | None = None, overwrite: bool = False, warm_start: bool = True,
-              profile: bool = False) -> Solution:
+              profile: bool = False, simulated_baseline: bool = True) -> Solution:
         """Run Ipopt; write the outputs into ``output_dir`` when given — refused when it holds earlier outputs,
         unless ``overwrite``. The full Ipopt log goes to ``output_dir/ipopt.log``; ``ipopt_output``: Ipopt's own
         output on the terminal too; ``progress``: one line per solve updated in place (iteration, objective,
         infeasibility, elapsed; default: when stdout is a terminal and Ipopt's output is off); ``verbose``: print
         the result line at the end. Hermite–Simpson starts from the trapezoidal solution on the same mesh
         (``warm_start``: from the IK guess it took 80–160 iterations on real data, against 9–48 for trapezoidal).
-        ``profile``: print where the time went (always in ``Solution.profile``)."""
+        ``profile``: print where the time went (always in ``Solution.profile``). ``simulated_baseline``: also
+        solve the same OCP without the design's knee penalties (:meth:`solve_simulated_baseline`), so that every
+        change is reported against the same model, contact and mesh as well as against the measured trial."""
         tr = self.transcription
         out = Path(output_dir) if output_dir is not None else None
         if out is not None:
@@ -122,17 +124,16 @@ class CollocationProblem:
             options.setdefault("print_level", 0)
         if progress is None:
             progress = sys.stdout.isatty() and not ipopt_output
-        warm_seconds = 0.0
-        if isinstance(self.ocp.scheme, HermiteSimpson) and warm_start:
-            tr.x0, warm_seconds = _trapezoidal_warm_start(self, options, progress)
         with tempfile.TemporaryDirectory() as scratch:
             log = out / "ipopt.log" if out is not None else Path(scratch) / "ipopt.log"
-            result = run_ipopt(tr, options, log, progress=progress_line(self.ocp.scheme.name) if progress else None)
+            result, warm_seconds = self._run(self.ocp, tr, options, log, warm_start, progress)
         stages = {**self.stages, "solver setup": result.setup_seconds}
         timings = build_profile(stages, result.stats, result.solve_seconds, result.iterations, result.timing,
                                 warm_seconds)
         result.solve_seconds += warm_seconds
         solution = Solution.from_result(self, tr, result, sum(stages.values()), peak_memory_mb(), timings)
+        if simulated_baseline:
+            solution.simulated_baseline = self.solve_simulated_baseline(options, warm_start, progress)
         if out is not None:
             write_outputs(solution, out)
         if verbose:
@@ -140,6 +141,38 @@ class CollocationProblem:
         if profile:
             print(format_profile(timings))
         return solution
+
+    def simulated_baseline_ocp(self) -> TrackingOCP | None:
+        """The OCP of the simulated baseline: the same model, contact, window, mesh, scheme, tracking and bounds,
+        without the design's knee penalties (every effort factor 1, no knee-flexion-moment ceiling); None when the
+        problem has none (its own solution is then the baseline)."""
+        goals = tuple(replace(g, factors={}) if isinstance(g, Effort) and g.factors else g for g in self.ocp.goals)
+        bounds = tuple(b for b in self.ocp.bounds if not isinstance(b, KneeFlexionMomentCeiling))
+        if goals == self.ocp.goals and bounds == self.ocp.bounds:
+            return None
+        return replace(self.ocp, goals=goals, bounds=bounds)
+
+    def solve_simulated_baseline(self, options: dict, warm_start: bool = True, progress: bool = False):
+        """The simulated baseline's :class:`Solution` (on the same collocation points), or None when the problem has
+        no knee penalties. Its time is its own, not added to the design's."""
+        ocp = self.simulated_baseline_ocp()
+        if ocp is None:
+            return None
+        tr = transcribe(ocp, parallel=self.parallel, threads=self.threads, compile_kernels=self.compile_kernels)
+        with tempfile.TemporaryDirectory() as scratch:
+            result, warm_seconds = self._run(ocp, tr, options, Path(scratch) / "ipopt.log", warm_start, progress,
+                                             "simulated baseline")
+        result.solve_seconds += warm_seconds
+        return Solution.from_result(self, tr, result, tr.build_seconds, peak_memory_mb())
+
+    def _run(self, ocp: TrackingOCP, tr: Transcription, options: dict, log: Path, warm_start: bool, progress: bool,
+             label: str = ""):
+        """(IpoptResult, warm-start seconds) of ``tr``; Hermite–Simpson warm-started from trapezoidal."""
+        warm_seconds = 0.0
+        if isinstance(ocp.scheme, HermiteSimpson) and warm_start:
+            tr.x0, warm_seconds = _trapezoidal_warm_start(self, ocp, tr, options, progress, label)
+        name = f"{label}: {ocp.scheme.name}" if label else ocp.scheme.name
+        return run_ipopt(tr, options, log, progress=progress_line(name) if progress else None), warm_seconds
 
 
 def build(problem: Problem, *, parallel: str = "thread", threads: int = DEFAULT_THREADS,
@@ -248,16 +281,16 @@ def _stance_in(stances, start, end) -> tuple[float, float]:
     return start, end
 
 
-def _trapezoidal_warm_start(built: CollocationProblem, options: dict, progress: bool) -> tuple[np.ndarray, float]:
+def _trapezoidal_warm_start(built: CollocationProblem, ocp: TrackingOCP, tr: Transcription, options: dict,
+                            progress: bool, label: str = "") -> tuple[np.ndarray, float]:
     """(initial guess, seconds) for Hermite–Simpson: the trapezoidal solution on the same mesh with q̈ re-derived
     from q̇, midpoints by the scheme's interpolants (cubic Hermite for q and q̇, linear for q̈ and e). Its solve
     time is added to the Hermite–Simpson time."""
     t0 = time.perf_counter()
-    tr = built.transcription
-    trap = transcribe(replace(built.ocp, scheme=TRAPEZOIDAL), parallel=built.parallel, threads=built.threads,
+    trap = transcribe(replace(ocp, scheme=TRAPEZOIDAL), parallel=built.parallel, threads=built.threads,
                       compile_kernels=built.compile_kernels)
-    first = run_ipopt(trap, {**options, "print_level": 0},
-                      progress=progress_line("trapezoidal warm start") if progress else None)
+    name = f"{label}: trapezoidal warm start" if label else "trapezoidal warm start"
+    first = run_ipopt(trap, {**options, "print_level": 0}, progress=progress_line(name) if progress else None)
     if not first.success:
         return tr.x0, time.perf_counter() - t0
     v = trap.unpack(first.x)

@@ -4,7 +4,8 @@ Outputs of ``collocate solve`` (all OpenSim formats, ground frame, SI units):
 ``states.sto`` (q in rad/m and q̇ per coordinate: columns ``<coordinate>`` and ``<coordinate>_speed``),
 ``controls.sto`` (excitations per actuator, dimensionless), ``grf.mot`` + ``grf_external_loads.xml`` (the contact
 model's ground reactions per foot: force N, CoP m, free moment N·m), ``knee_moments.sto`` (external KAM/KFM of the
-affected leg, pre = inverse dynamics of the trial, post = simulation), ``summary.json`` and ``ipopt.log``.
+affected leg, pre = inverse dynamics of the trial, post = simulation, sim_pre = the simulated baseline),
+``summary.json`` and ``ipopt.log``.
 """
 
 from __future__ import annotations
@@ -55,6 +56,9 @@ class Solution:
     peak_memory_mb: float
     violated: list = field(default_factory=list)
     profile: dict = field(default_factory=dict)  # where the time went (collocate.formulations.profile.build_profile)
+    #: the same OCP without the design's knee penalties, on the same points (a Solution; None: not solved or the
+    #: problem has no knee penalties)
+    simulated_baseline: object = None
     _memo: dict = field(default_factory=dict, repr=False, compare=False)  # derived tables, computed once
 
     def _once(self, key: str, compute):
@@ -135,7 +139,11 @@ class Solution:
         problem = self.setup.problem
         pre = trial_knee_moments(self.model, self.setup.trial, self.times, problem.filter, side)
         post = mechanics.knee_moments_of(self.model, self.generalized_forces(), self.motion(), side)
-        return {"kam_pre": pre["kam"], "kam_post": post["kam"], "kfm_pre": pre["kfm"], "kfm_post": post["kfm"]}
+        out = {"kam_pre": pre["kam"], "kam_post": post["kam"], "kfm_pre": pre["kfm"], "kfm_post": post["kfm"]}
+        if self.simulated_baseline is not None:  # same collocation points
+            base = self.simulated_baseline.knee_moments()
+            out.update({"kam_sim_pre": base["kam_post"], "kfm_sim_pre": base["kfm_post"]})
+        return out
 
     def peak_summary(self) -> dict:
         """First/second peaks (N·m) pre and post, and their % changes, over the affected leg's stance.
@@ -178,8 +186,15 @@ class Solution:
         verdict = "both KAM peaks lower, KFM peaks within +5 %" if result["met"] else "not paper 004's outcome"
         if not all(result["kfm_peaks_within_5_pct"]) and self.setup.problem.kfm_max_pct is None:
             verdict += " (bounds.knee_flexion_moment_max_pct bounds the KFM peaks)"
-        return (f"{self.status} after {self.iterations} iterations in {self.solve_seconds:.1f} s "
+        line = (f"{self.status} after {self.iterations} iterations in {self.solve_seconds:.1f} s "
                 f"(build {self.build_seconds:.1f} s); KAM peaks {fmt(kam)}; KFM peaks {fmt(kfm)}; {verdict}")
+        if self.simulated_baseline is not None:
+            base = self.simulated_baseline.peak_summary()
+            versus = {m: {"pre": base[f"{m}_peaks_nm"]["post"], "post": peaks[f"{m}_peaks_nm"]["post"]}
+                      for m in ("kam", "kfm")}
+            line += (f"; against the simulated baseline (same model, contact and mesh, knee penalties off): KAM "
+                     f"{fmt(versus['kam'])}, KFM {fmt(versus['kfm'])}")
+        return line
 
 
 KFM_TOLERANCE = 1.05  # paper 004 / issue 5: no KFM peak more than 5 % above the trial's
@@ -245,6 +260,19 @@ def write_outputs(solution: Solution, out: Path) -> None:
     summary = summary_dict(solution, out / "ipopt.log")
     summary["consistency"] = consistency_check(solution)
     summary["analysis"] = write_reproduction(solution, out)
+    summary["outcome"] = {"vs_measured": outcome(summary, summary["analysis"])}
+    base = solution.simulated_baseline
+    if base is not None:
+        base_peaks = base.peak_summary()
+        summary["simulated_baseline"] = {
+            "status": "success" if base.success else base.status, "iterations": base.iterations,
+            "objective": base.objective, "objective_terms": base.terms, "solve_seconds": base.solve_seconds,
+            "kam_peaks_nm": base_peaks["kam_peaks_nm"]["post"], "kfm_peaks_nm": base_peaks["kfm_peaks_nm"]["post"],
+            "tracking_quality": base.tracking_quality(),
+            "analysis": _analysis_or_error(solution.model, base.motion(), solution.motion(), solution.setup.problem)}
+        versus = {f"{m}_peaks_nm": {"pre": base_peaks[f"{m}_peaks_nm"]["post"],
+                                    "post": summary[f"{m}_peaks_nm"]["post"]} for m in ("kam", "kfm")}
+        summary["outcome"]["vs_simulated"] = outcome(versus, summary["simulated_baseline"]["analysis"])
     (out / "summary.json").write_text(json.dumps(summary, indent=2, default=float))
 
 
@@ -266,10 +294,32 @@ def write_reproduction(solution: Solution, out: Path) -> dict:
                                                    [pre.q, pre.qdot]), name="trial_states")
     write_storage(out / "trial_grf.mot", grf_table(pre.time, {f: (r.force, r.cop, r.free_moment)
                                                               for f, r in pre.feet.items()}), name="trial_grf")
+    return _analysis_or_error(model, pre, solution.motion(), problem)
+
+
+def _analysis_or_error(model, pre, post, problem) -> dict:
+    """:func:`_analysis`, or ``{"error": ...}`` when a motion lacks a gait event it needs."""
     try:
-        return _analysis(model, pre, solution.motion(), problem)
+        return _analysis(model, pre, post, problem)
     except CollocateError as exc:
         return {"error": str(exc)}
+
+
+def outcome(peaks: dict, analysis: dict) -> dict:
+    """Paper 004's whole outcome of a design against one reference: ``peaks`` with ``kam_peaks_nm`` and
+    ``kfm_peaks_nm`` as ``{"pre": reference [first, second], "post": design}`` (N·m), ``analysis`` the
+    :func:`collocate.analysis.summaries.summarize` of reference (pre) → design (post). ``kam_reduction_pct`` per
+    peak (paper: ≥ 80), ``kfm_change_pct`` (paper: ≤ +5), ``step_width_change_m``, ``lever_arm_change_pct`` of the
+    frontal |lever arm| (paper: ≤ −30), ``met``: both KAM peaks lower and both KFM peaks within +5 %."""
+    kam, kfm = peaks["kam_peaks_nm"], peaks["kfm_peaks_nm"]
+    pct = lambda a, b: 100.0 * (b - a) / abs(a) if a else float("nan")  # noqa: E731
+    lever = (analysis.get("lever_arm") or {})
+    before, after = (lever.get(k, {}).get("frontal_abs_m") for k in ("pre", "post"))
+    return {"kam_reduction_pct": [-pct(a, b) for a, b in zip(kam["pre"], kam["post"])],
+            "kfm_change_pct": [pct(a, b) for a, b in zip(kfm["pre"], kfm["post"])],
+            "step_width_change_m": (analysis.get("step") or {}).get("change", {}).get("step_width_m"),
+            "lever_arm_change_pct": pct(before, after) if before is not None and after is not None else None,
+            "met": paper_outcome(peaks)["met"]}
 
 
 def _analysis(model, pre, post, problem) -> dict:
