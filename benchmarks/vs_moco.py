@@ -159,11 +159,13 @@ def compare_one(name: str, scheme: str, workdir: Path, threads: int = 2, moco_he
                            problem_overrides(name, scheme, model_path, affected_side(name)))
 
     # --- collocate: its own pipeline (Hermite–Simpson warm-started from trapezoidal, that time included) ---
-    sol = solve(problem, verbose=False, parallel="thread", threads=threads, compile_kernels=compile_kernels)
+    sol = solve(problem, verbose=False, parallel="thread", threads=threads, compile_kernels=compile_kernels,
+                simulated_baseline=False)  # the same one problem on both sides
     setup, tr, build_s = sol.setup, sol.transcription, sol.build_seconds
     vm = None
     if compile_kernels:  # the same solve on CasADi's SX virtual machine, for the ratio without a C compiler
-        vm = solve(problem, verbose=False, parallel="thread", threads=threads, compile_kernels=False)
+        vm = solve(problem, verbose=False, parallel="thread", threads=threads, compile_kernels=False,
+                   simulated_baseline=False)
     options = {**problem.solver}
     ocp, model = setup.ocp, setup.model
     n = model.n
