@@ -157,6 +157,11 @@ def test_7_pre_is_computed_once_and_the_report_reads_it(two_schemes, shared_data
         shown = re.findall(rf'data-key="kam_peaks_nm\.pre\.{i}" data-unit="N·m" data-stat="mean">([-\d.]+)<', text)
         assert shown and all(float(v) == pytest.approx(summaries[0]["kam_peaks_nm"]["pre"][i], abs=0.006)
                              for v in shown)
+    for s in summaries:  # the analyses' tables carry the same pre peaks, for both schemes
+        for m in ("kam", "kfm"):
+            table = s["analysis"][m]["pre"]
+            assert [table["first_peak_nm"], table["second_peak_nm"]] == pytest.approx(s[f"{m}_peaks_nm"]["pre"],
+                                                                                     rel=1e-12)
     # the baseline with the problem file's filter (10 Hz, order 4) gives the same first stance peaks
     code = main(["baseline", "--model", str(shared_data / "rcnl_knee_oa/models/Full_Body_Walking_Model-Post_JMP.osim"),
                  "--ik", str(shared_data / RCNL / "Trial12_Gait_IK_results_filtered.mot"),

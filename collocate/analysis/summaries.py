@@ -146,13 +146,16 @@ def _in_plane(force: np.ndarray, normal: np.ndarray) -> np.ndarray:
 
 # ---- summaries ------------------------------------------------------------------------------------------
 def knee_moment_summary(model: Model, motion: Motion, side: str, mass_kg: float, height_m: float,
-                        threshold_n: float = DEFAULT_THRESHOLD_N) -> dict:
-    """First and second peaks of the external KAM and KFM of one motion in N·m, %BW·Ht and N·m/kg."""
-    moments = external_knee_moments(model, motion, side)
-    hs, to = stance(motion, side, threshold_n)
+                        threshold_n: float = DEFAULT_THRESHOLD_N, peaks_nm: dict | None = None) -> dict:
+    """First and second peaks of the external KAM and KFM of one motion in N·m, %BW·Ht and N·m/kg; ``peaks_nm``
+    (``{"kam": (first, second), "kfm": ...}``, N·m): peaks computed already (a solve's "pre"), used as they are."""
+    if peaks_nm is None:
+        moments = external_knee_moments(model, motion, side)
+        hs, to = stance(motion, side, threshold_n)
+        peaks_nm = {key: peaks(motion.time, curve, hs, to) for key, curve in moments.items()}
     out = {}
-    for key, curve in moments.items():
-        values = dict(zip(("first", "second"), peaks(motion.time, curve, hs, to)))
+    for key, found in peaks_nm.items():
+        values = dict(zip(("first", "second"), found))
         out[key] = {}
         for unit, scale in (("nm", 1.0), ("pct_bw_ht", percent_bw_ht(1.0, mass_kg, height_m)),
                             ("nm_per_kg", per_kg(1.0, mass_kg))):
@@ -172,15 +175,16 @@ def _pre_post_change(pre: dict, post: dict) -> dict:
 
 
 def summarize(model: Model, motion_pre: Motion, motion_post: Motion, side: str, height_m: float,
-              mass_kg: float, threshold_n: float = DEFAULT_THRESHOLD_N) -> dict:
+              mass_kg: float, threshold_n: float = DEFAULT_THRESHOLD_N, pre_peaks_nm: dict | None = None) -> dict:
     """Every §3 analysis of one trial, pre (experiment) vs post (simulation), JSON-ready (units in the keys).
 
     Keys: ``kam``/``kfm`` (peaks pre/post in N·m, %BW·Ht, N·m/kg and their changes, ``change_percent`` of the
     N·m peaks), ``critical_coordinates`` (over the two motions' windows, each normalised to 101 samples),
     ``step`` and ``lever_arm`` (pre, post, change), ``foot_progression_angle_deg`` (pre, post, change).
+    ``pre_peaks_nm``: the pre knee-moment peaks when computed already (see :func:`knee_moment_summary`).
     """
-    moments = {k: knee_moment_summary(model, m, side, mass_kg, height_m, threshold_n) for k, m in
-               (("pre", motion_pre), ("post", motion_post))}
+    moments = {"pre": knee_moment_summary(model, motion_pre, side, mass_kg, height_m, threshold_n, pre_peaks_nm),
+               "post": knee_moment_summary(model, motion_post, side, mass_kg, height_m, threshold_n)}
     out = {"side": side, "mass_kg": mass_kg, "height_m": height_m}
     for key in ("kam", "kfm"):
         pre, post = moments["pre"][key], moments["post"][key]
