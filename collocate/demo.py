@@ -7,11 +7,13 @@
    horizontal velocity of the stance foot's lowest sphere (least squares over the stance, smooth Fourier series).
 2. **Dynamically consistent** (:func:`synthesize`): a tracking solve of those curves over one right stance
    (heel strike − :data:`SYNTHESIS_MARGIN_S` … toe-off + :data:`SYNTHESIS_MARGIN_S`) with the contact model and
-   no residual actuators; its states are the synthetic "IK" and its contact forces the synthetic "GRF", written
+   no residual actuators, pulled towards a textbook GRF per foot (:func:`target_grf`: no impact,
+   no swing contact); its states are the synthetic "IK" and its contact forces the synthetic "GRF", written
    as OpenSim files (``synthetic_ik.mot`` in degrees, ``synthetic_grf.mot`` + ``synthetic_grf_external_loads.xml``).
 3. **KAM problem** (:func:`write_problem`): ``problems/gupta2022_kam_reduction.yaml``'s goals and bounds on the
    synthetic files (``demo_problem.yaml``), solved with :func:`collocate.solve` into ``kam/``.
-4. **Headline** (:func:`headline`): KAM and KFM peaks before → after, solve time.
+4. **Headline** (:func:`headline`): KAM and KFM peaks against the simulated baseline (the same OCP without knee
+   penalties) and against the synthetic trial's inverse dynamics ("measured"), solve times.
 
 No file of ``../shared`` is read. Units: s, m, rad (degrees only in the YAML curves and the IK file), N, N·m;
 frame: OpenSim ground (X forward, Y up, Z right).
@@ -24,8 +26,10 @@ import json
 import os
 import time
 from dataclasses import dataclass, field
+from typing import ClassVar
 from pathlib import Path
 
+import casadi as ca
 import numpy as np
 import yaml
 
@@ -33,7 +37,7 @@ from .formulations import collocation
 from .problem.bounds import CoordinateBound
 from .conventions import GRAVITY
 from .data import Table, grf_table, write_external_loads, write_storage
-from .problem.goals import CoordinateTracking, Effort, GoalContext, TrackingGroup
+from .problem.goals import CoordinateTracking, Effort, Goal, GoalContext, TrackingGroup
 from .formulations.ipopt import run_ipopt
 from .analysis.mechanics import body_points, motion_from_states
 from .model.model import Model, load_model
@@ -52,10 +56,9 @@ SYNTHESIS_MARGIN_S = 0.10  # s: the synthesis spans right heel strike − margin
 #: s: extra time solved before the written trial and dropped: the free initial state lets the optimum start in
 #: a near-flight phase (GRF ≪ body weight) that is no part of walking
 SYNTHESIS_LEAD_IN_S = 0.15
-#: N: gait-event threshold of the demo problem. The synthetic swing foot scuffs the floor with up to ~160 N in
-#: its last 100 ms before heel strike (late-swing clearance of the normative curves is below the contact
-#: depth), so the 20 N of method.md would find no heel strike; 200 N detects the real loading.
-DEMO_EVENT_THRESHOLD_N = 200.0
+#: N: gait-event threshold of the demo problem: method.md's 20 N (the Gupta problem's). The synthetic swing feet
+#: stay below ~6 N (docs/demo.md), so it finds the real heel strikes and toe-offs.
+DEMO_EVENT_THRESHOLD_N = 20.0
 SYNTHESIS_MESH_S = 0.01  # s: mesh interval of the synthesis tracking solve (also the IK/GRF sampling)
 HEIGHT_M = 1.75  # m: the synthetic participant's height (gait3d's standing head top is at 1.78 m)
 STANCE_FIT = (0.02, 0.56)  # fractions of the cycle over which the right foot's slip is cancelled
@@ -212,6 +215,71 @@ EFFORT_WEIGHT = 10.0
 AROUND_DATA = (np.radians(30.0), 0.2)  # rad, m: ± bounds around the normative motion (as the Gupta problem)
 
 
+#: Textbook ground reaction of one foot over its stance (collocate's own numbers with the shapes of Winter 2009 /
+#: Perry 1992), as fractions of body weight. Vertical: GRF_PEAK_BW at the end of the loading double support and
+#: at the start of the push-off double support, GRF_VALLEY_BW at mid-stance; in double support the two feet's
+#: targets add up to GRF_PEAK_BW (smoothstep hand-over: no impact); 0 in swing. Fore-aft: a half sine of
+#: −GRF_FORE_AFT_BW (braking) over the first half of the stance and +GRF_FORE_AFT_BW (propulsion) over the second.
+GRF_PEAK_BW, GRF_VALLEY_BW, GRF_FORE_AFT_BW = 1.1, 0.78, 0.2
+#: weight of Σ_feet |F_xy − target|²/BW² in the synthesis: 1e3 left the ~2 BW impacts, 1e5 removes them
+GRF_WEIGHT = 1.0e5
+#: factor on that weight while the foot swings (per the curves): without it the swing heel glided on the floor
+#: with ~30 N for 100 ms before heel strike (the floor's friction braking the swinging leg was cheaper than effort)
+GRF_SWING_FACTOR = 30.0
+
+
+def target_grf(gait: NormativeGait, times, feet=("right", "left"), body_weight_n: float = 1.0) -> np.ndarray:
+    """Target (fore-aft, vertical) GRF per foot and its weight factor: len(times) × 3·len(feet), columns x, y (in
+    units of ``body_weight_n``) and factor (1 in stance, :data:`GRF_SWING_FACTOR` in swing) of each foot in turn,
+    at ``times`` (s from right heel strike); the right foot in stance from 0 to the curves' toe-off, the left half
+    a stride later. Parameters: :data:`GRF_PEAK_BW`, :data:`GRF_VALLEY_BW`, :data:`GRF_FORE_AFT_BW`."""
+    T, stance = gait.stride_s, gait.toe_off_s
+    d = (stance - T / 2) / stance  # double support as a fraction of the stance
+    out = np.zeros((len(times), 3 * len(feet)))
+    for j, foot in enumerate(feet):
+        s = ((np.asarray(times, float) - (0.0 if foot == "right" else T / 2)) % T) / stance
+        x = np.clip(np.minimum(s, 1 - s) / d, 0, 1)
+        edge = GRF_PEAK_BW * x * x * (3 - 2 * x)
+        mid = GRF_PEAK_BW - (GRF_PEAK_BW - GRF_VALLEY_BW) * np.sin(np.pi * np.clip((s - d) / (1 - 2 * d), 0, 1)) ** 2
+        fore_aft = -GRF_FORE_AFT_BW * np.sin(2 * np.pi * np.clip(s, 0, 1))
+        out[:, 3 * j] = np.where(s > 1, 0.0, fore_aft) * body_weight_n
+        out[:, 3 * j + 1] = np.where(s > 1, 0.0, np.where(x < 1, edge, mid)) * body_weight_n
+        out[:, 3 * j + 2] = np.where(s > 1, GRF_SWING_FACTOR, 1.0)
+    return out
+
+
+@dataclass(frozen=True)
+class TargetGrf(Goal):
+    """weight·Σ_feet factor·|F_xy − target|² / (body weight)²: the synthesis's pull towards :func:`target_grf`
+    (fore-aft and vertical components; the sideways one is free)."""
+
+    weight: float = GRF_WEIGHT
+    gait: object = None
+
+    key: ClassVar[str] = "target_grf"
+    needs: ClassVar[tuple[str, ...]] = ("foot_force",)
+
+    @classmethod
+    def parameter_count(cls, model):
+        return 1
+
+    @classmethod
+    def reference_count(cls, model):
+        return 3 * len(model.feet)
+
+    @classmethod
+    def integrand(cls, model, point, ref, par):
+        ref = ca.reshape(ref, 3, len(model.feet))
+        miss = (point.foot_force[:2, :] - ref[:2, :]) / point.body_weight
+        return par[0] * ca.sum2(ref[2, :] * ca.sum1(miss ** 2))
+
+    def parameters(self, ctx):
+        return np.array([self.weight])
+
+    def reference(self, ctx, times):
+        return target_grf(self.gait, times, ctx.model.feet, ctx.body_weight_n)
+
+
 def _group_of(name: str) -> str:
     if name.startswith("pelvis_"):
         return "pelvis"
@@ -232,7 +300,7 @@ def synthesis_ocp(model: Model, gait: NormativeGait, mesh_s: float = SYNTHESIS_M
                    for w in [AROUND_DATA[1] if c.kind == "slide" else AROUND_DATA[0]])
     na = len(model.actuators)
     return TrackingOCP(model=model, start=start, end=end, intervals=intervals, scheme=TRAPEZOIDAL, reference=reference,
-                       goals=(CoordinateTracking(groups), Effort(EFFORT_WEIGHT)),
+                       goals=(CoordinateTracking(groups), TargetGrf(GRF_WEIGHT, gait), Effort(EFFORT_WEIGHT)),
                        goal_context=GoalContext(model, reference, model.total_mass * GRAVITY),
                        guess_excitation=lambda times: np.zeros((len(times), na)), mass_kg=model.total_mass,
                        bounds=bounds)
@@ -330,6 +398,9 @@ class DemoResult:
     synthesis: dict
     solution: object
     seconds: dict = field(default_factory=dict)  # "synthesis", "kam_build", "kam_solve", "total"
+    #: kam/summary.json's "simulated_baseline" peaks (N·m, [first, second]) and "outcome" (vs_simulated, vs_measured)
+    baseline: dict = field(default_factory=dict)
+    outcome: dict = field(default_factory=dict)
 
     def peaks(self) -> dict:
         return self.solution.peak_summary()
@@ -338,7 +409,8 @@ class DemoResult:
 def _synthesis_record(s: Synthesis, mesh_s: float) -> dict:
     return {"status": s.status, "success": s.success, "iterations": s.iterations, "seconds": s.seconds,
             "mesh_interval_s": mesh_s, "joint_angle_rms_vs_normative_deg": s.tracking_rms_deg,
-            "weights": SYNTHESIS_WEIGHTS, "effort_weight": EFFORT_WEIGHT, "normative_file": NORMATIVE_FILE.name}
+            "weights": SYNTHESIS_WEIGHTS, "effort_weight": EFFORT_WEIGHT, "target_grf_weight": GRF_WEIGHT,
+            "target_grf_swing_factor": GRF_SWING_FACTOR, "normative_file": NORMATIVE_FILE.name}
 
 
 def build_participant(folder: Path, model: Model, mesh_s: float = SYNTHESIS_MESH_S, verbose: bool = False) -> dict:
@@ -369,7 +441,10 @@ def run_demo(folder="collocate-demo", transcription: str = "trapezoidal", verbos
                                                                  overwrite=True)
     seconds = {"synthesis": 0.0 if record.get("reused") else t1 - t0, "kam_build": solution.build_seconds,
                "kam_solve": solution.solve_seconds, "total": time.perf_counter() - t0}
-    result = DemoResult(folder, record, solution, seconds)
+    kam = json.loads((folder / "kam" / "summary.json").read_text(encoding="utf-8"))
+    baseline = {k: kam["simulated_baseline"][k] for k in ("kam_peaks_nm", "kfm_peaks_nm")} \
+        if "simulated_baseline" in kam else {}
+    result = DemoResult(folder, record, solution, seconds, baseline, kam.get("outcome", {}))
     (folder / "demo_summary.json").write_text(json.dumps(demo_summary(result), indent=2, default=float),
                                               encoding="utf-8")
     return result
@@ -379,20 +454,33 @@ def demo_summary(result: DemoResult) -> dict:
     """JSON-ready summary: synthesis record, KAM status, peaks (N·m) before/after, timings (s)."""
     return {"synthesis": result.synthesis,
             "kam_status": "success" if result.solution.success else result.solution.status,
-            "kam_iterations": result.solution.iterations, **result.peaks(), "seconds": result.seconds}
+            "kam_iterations": result.solution.iterations, **result.peaks(), "simulated_baseline": result.baseline,
+            "outcome": result.outcome, "seconds": result.seconds}
 
 
 def headline(result: DemoResult) -> str:
-    """Two lines: KAM and KFM peaks before → after (N·m, % change) and the solve times."""
+    """The outcome against the simulated baseline (the same OCP without knee penalties; kam/summary.json
+    ``outcome.vs_simulated``), then against the synthetic trial's own inverse dynamics ("measured",
+    ``outcome.vs_measured``): KAM and KFM first/second peaks before → after (N·m, % change); then the times."""
     p = result.peaks()
+    post = {m: p[f"{m}_peaks_nm"]["post"] for m in ("kam", "kfm")}
 
-    def fmt(name):
-        v = p[f"{name}_peaks_nm"]
-        return ", ".join(f"{which} {a:.1f} → {b:.1f} N·m ({c:+.0f} %)"
-                         for which, a, b, c in zip(("1st", "2nd"), v["pre"], v["post"], v["change_pct"]))
+    def versus(label, pre, outcome):
+        changes = {"kam": [-r for r in outcome["kam_reduction_pct"]], "kfm": outcome["kfm_change_pct"]}
+        parts = [f"{m.upper()} " + ", ".join(f"{which} {a:.1f} → {b:.1f} N·m ({c:+.0f} %)" for which, a, b, c in
+                                             zip(("1st", "2nd"), pre[m], post[m], changes[m])) for m in ("kam", "kfm")]
+        met = "met" if outcome["met"] else "not met"
+        return f"{label}: {'; '.join(parts)} (paper 004's outcome {met})"
 
+    lines = []
+    if result.baseline and "vs_simulated" in result.outcome:
+        lines.append(versus("KAM peaks vs the simulated baseline (same OCP, knee penalties off)",
+                            {m: result.baseline[f"{m}_peaks_nm"] for m in ("kam", "kfm")},
+                            result.outcome["vs_simulated"]))
+    lines.append(versus("KAM peaks vs the synthetic trial (measured, its inverse dynamics)",
+                        {m: p[f"{m}_peaks_nm"]["pre"] for m in ("kam", "kfm")}, result.outcome["vs_measured"]))
     s = result.seconds
     status = "success" if result.solution.success else result.solution.status
-    return (f"KAM peaks: {fmt('kam')}\nKFM peaks: {fmt('kfm')}\n"
-            f"{status}: synthesis {s['synthesis']:.0f} s, KAM solve {s['kam_solve']:.0f} s "
-            f"(build {s['kam_build']:.0f} s, {result.solution.iterations} iterations), total {s['total']:.0f} s")
+    lines.append(f"{status}: synthesis {s['synthesis']:.0f} s, KAM solve {s['kam_solve']:.0f} s "
+                 f"(build {s['kam_build']:.0f} s, {result.solution.iterations} iterations), total {s['total']:.0f} s")
+    return "\n".join(lines)

@@ -7,6 +7,9 @@
 * The written trial has one complete right stance inside the data, as real data must for the KAM window.
 * The KAM solve succeeded, lowered both KAM peaks, and wrote its outputs; the run took less than the budget.
 * No path under ``../shared`` was opened, and the problem file names no machine-absolute path.
+* The participant is physiological (issue 18 item 6), from the written files against fixed targets: no swing-foot
+  vertical force above 20 N, heel-strike peaks at most 1.5 body weights, the trial's KFM peaks at most 80 N·m; and
+  the headline reports the outcome against the simulated baseline.
 """
 
 from __future__ import annotations
@@ -22,12 +25,16 @@ import numpy as np
 import pytest
 
 from collocate import demo
-from collocate.data import load_trial
+from collocate.data import load_trial, read_storage
 from collocate.problem.file import load_problem
 from collocate.reference import trial_inverse_dynamics
 from collocate.conventions import GRAVITY
 
 SHARED = (Path(__file__).resolve().parents[2] / "shared").as_posix()
+SWING_FORCE_MAX_N = 20.0  # N: method.md's event threshold; a swing foot must not reach it
+HEEL_STRIKE_PEAK_MAX_BW = 1.5  # body weights: vertical GRF over the first 15 % of the stance
+KFM_PEAK_MAX_NM = 80.0  # N·m: normal walking ≈ 30–60 N·m for 75 kg
+SWING_GUARD_S = 0.03  # s: the synthetic events may differ from the curves' by a few 10-ms samples
 BUDGET_S = 300.0  # s: loose on purpose (CI machines vary); the target on a 2-core machine is 120 s
 
 
@@ -121,3 +128,56 @@ def test_no_shared_file_read_and_no_absolute_paths(demo_run):
 def test_time_budget(demo_run):
     _, _, elapsed = demo_run
     assert elapsed < BUDGET_S
+
+
+def _vertical_grf(folder: Path):
+    """Time (s) and vertical force (N) per foot of the written synthetic GRF file."""
+    grf = read_storage(folder / demo.GRF_FILE)
+    return grf.time, {side: grf.data[:, grf.labels.index(f"ground_force_{side[0]}_vy")] for side in ("right", "left")}
+
+
+def test_swing_foot_clears_the_floor(demo_run):
+    result, _, _ = demo_run
+    time, vertical = _vertical_grf(result.folder)
+    gait = demo.load_normative()
+    # the curves' own gait cycle: right heel strike at SYNTHESIS_MARGIN_S into the file, the left half a stride later
+    since_hs = {"right": (time - demo.SYNTHESIS_MARGIN_S) % gait.stride_s,
+                "left": (time - demo.SYNTHESIS_MARGIN_S - gait.stride_s / 2) % gait.stride_s}
+    for side, phase in since_hs.items():
+        swing = (phase > gait.toe_off_s + SWING_GUARD_S) & (phase < gait.stride_s - SWING_GUARD_S)
+        assert swing.sum() >= 10, side
+        peak = float(np.max(vertical[side][swing]))
+        assert peak <= SWING_FORCE_MAX_N, f"{side} swing foot carries {peak:.0f} N"
+
+
+def test_heel_strike_peak_and_kfm_are_physiological(demo_run):
+    result, _, _ = demo_run
+    problem, trial = _trial(result.folder)
+    time, vertical = _vertical_grf(result.folder)
+    body_weight = problem.mass_kg * GRAVITY
+    stance_s = demo.load_normative().toe_off_s
+    strikes = 0
+    for side in ("right", "left"):
+        for hs in trial.events(side, SWING_FORCE_MAX_N).heel_strike:
+            first = (time >= hs) & (time <= hs + 0.15 * stance_s)
+            peak_bw = float(np.max(vertical[side][first])) / body_weight
+            assert peak_bw <= HEEL_STRIKE_PEAK_MAX_BW, f"{side} heel strike at {hs:.2f} s: {peak_bw:.2f} BW"
+            strikes += 1
+    assert strikes >= 2  # the right one of the KAM window and the left one in mid-trial
+    summary = json.loads((result.folder / "kam" / "summary.json").read_text())
+    kfm = summary["kfm_peaks_nm"]["pre"]
+    assert max(kfm) <= KFM_PEAK_MAX_NM, f"synthetic trial's KFM peaks {kfm} N·m"
+
+
+def test_headline_reports_the_outcome_against_the_simulated_baseline(demo_run):
+    result, _, _ = demo_run
+    summary = json.loads((result.folder / "kam" / "summary.json").read_text())
+    text = demo.headline(result)
+    first = text.splitlines()[0]
+    assert "simulated baseline" in first
+    base = summary["simulated_baseline"]["kam_peaks_nm"]
+    post = summary["kam_peaks_nm"]["post"]
+    reduction = summary["outcome"]["vs_simulated"]["kam_reduction_pct"]
+    for a, b, r in zip(base, post, reduction):
+        assert f"{a:.1f} → {b:.1f} N·m ({-r:+.0f} %)" in first, (first, a, b, r)
+    assert "measured" in text.splitlines()[1]

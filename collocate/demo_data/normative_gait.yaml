@@ -6,7 +6,12 @@
 # knee flexion ~18° in loading response and ~60° in swing, hip flexion ~30° at heel strike and ~10° extension
 # in terminal stance, ankle plantarflexion ~6° after heel strike and ~16° at toe-off, toe-off at ~60 % of the
 # cycle. A periodic spline through the key points was expanded into the Fourier series below (5 harmonics).
-# No measured data went into them.
+# No measured data went into them. Issue 18 item 6: the hip, knee and ankle key points were then moved by at
+# most 4.1° (hip +2.6° at heel strike and +4.1° at 90 %, knee +3.9° at 70 %, ankle −2.4° at 45 % and +2.1° at
+# 86 %) by a least-squares design on gait3d's geometry alone (joint angles only): with the stance foot's lowest
+# sphere PENETRATION_M into the floor, the swing foot's lowest sphere ≥ 10 mm above the floor in mid-swing
+# (9.8 mm reached) and ≥ 6 mm in the last 8 % before heel strike (5.5 mm), and the heel sphere at the floor at
+# heel strike; values rounded to 0.1° (docs/demo.md).
 #
 # Each curve is  value(t) = mean + Σ_k cos[k−1]·cos(2πk·t/T) + sin[k−1]·sin(2πk·t/T)  in degrees, t in s from
 # right heel strike, T = stride_s.
@@ -28,10 +33,10 @@ legs:
   hip_flexion:          # flexion +
     coordinate: hip_flexion
     sign: 1
-    mean: 13.78
-    cos: [14.60, -6.19, 0.26, -0.07, -0.39]
-    sin: [-5.70, 0.68, 0.98, -0.39, 0.03]
-    key_points: [[0, 22], [10, 22], [30, 8], [50, -7], [56, -3], [61, 4], [66, 15], [72, 24], [82, 28], [90, 26], [100, 22]]  # [% cycle, deg]
+    mean: 14.57
+    cos: [14.53, -4.50, 0.52, -0.29, -0.21]
+    sin: [-5.97, -1.99, 0.94, -0.72, 0.33]
+    key_points: [[0, 24.6], [10, 20.3], [30, 8.6], [50, -4.7], [56, -4.1], [61, 4.1], [66, 13.5], [72, 22.3], [82, 29.7], [90, 30.1], [100, 24.6]]  # [% cycle, deg]
   hip_adduction:        # adduction +
     coordinate: hip_adduction
     sign: 1
@@ -49,17 +54,17 @@ legs:
   knee_flexion:         # flexion +  (knee_angle = −flexion)
     coordinate: knee_angle
     sign: -1
-    mean: 24.79
-    cos: [-7.40, -11.24, -3.39, -0.36, -0.74]
-    sin: [-26.80, 4.90, 1.00, 0.65, 0.00]
-    key_points: [[0, 2], [12, 9], [38, 5], [45, 13], [50, 25], [55, 36], [61, 47], [70, 63], [78, 60], [86, 42], [93, 16], [100, 2]]  # [% cycle, deg]
+    mean: 24.73
+    cos: [-7.82, -11.36, -2.96, -0.36, -1.07]
+    sin: [-28.12, 5.88, 1.62, -0.19, 0.30]
+    key_points: [[0, 1.6], [12, 8.9], [38, 3.7], [45, 13.6], [50, 25.3], [55, 35.2], [61, 48.3], [70, 66.9], [78, 60.1], [86, 41.2], [93, 15.5], [100, 1.6]]  # [% cycle, deg]
   ankle_dorsiflexion:   # dorsiflexion +
     coordinate: ankle_angle
     sign: 1
-    mean: 4.79
-    cos: [-1.23, -1.62, -2.36, 1.77, -0.51]
-    sin: [2.15, -5.60, 0.73, -0.21, -0.45]
-    key_points: [[0, 2], [7, -2], [15, 3], [45, 10], [50, 9], [56, 2], [61, -8], [66, -3], [75, 6], [86, 9], [93, 4], [100, 2]]  # [% cycle, deg]
+    mean: 4.69
+    cos: [-0.34, -2.39, -3.10, 1.62, -0.36]
+    sin: [1.13, -5.07, 0.37, 0.16, -0.41]
+    key_points: [[0, 1.4], [7, -2.1], [15, 3.9], [45, 7.6], [50, 7.8], [56, 2.1], [61, -7.2], [66, -2.9], [75, 7.2], [86, 11.1], [93, 3.8], [100, 1.4]]  # [% cycle, deg]
 
 body:
   pelvis_tilt:          # posterior tilt +: ~5° anterior tilt, ±1.5° twice per stride
