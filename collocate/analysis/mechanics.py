@@ -157,7 +157,7 @@ TREADMILL_SPEED = 0.2  # m/s: a pelvis slower than this over the motion walks on
 BELT_STANCE = (0.2, 0.6)  # fractions of the stance over which the stance ankle's velocity gives the belt's
 
 
-def _pelvis_velocity(model: Model, motion: Motion) -> np.ndarray:
+def pelvis_velocity(model: Model, motion: Motion) -> np.ndarray:
     """Mean horizontal velocity (3,) m/s of the pelvis origin over the motion."""
     ends = np.asarray(motion.q, float)[[0, -1]][:, motion.columns(model)]
     pelvis = body_points(model, ends, "pelvis")
@@ -170,7 +170,7 @@ def belt_velocity(model: Model, motion: Motion, threshold_n: float = DEFAULT_THR
     belt velocity is the mean horizontal velocity of the affected ankle centre over 20–60 % of its stance."""
     if motion.belt_velocity is not None:
         return np.asarray(motion.belt_velocity, float)
-    if np.linalg.norm(_pelvis_velocity(model, motion)) >= TREADMILL_SPEED:
+    if np.linalg.norm(pelvis_velocity(model, motion)) >= TREADMILL_SPEED:
         return np.zeros(3)
     hs, to = stance(motion, motion.side, threshold_n)
     t0, t1 = (hs + f * (to - hs) for f in BELT_STANCE)
@@ -181,7 +181,7 @@ def belt_velocity(model: Model, motion: Motion, threshold_n: float = DEFAULT_THR
 def progression_direction(model: Model, motion: Motion) -> np.ndarray:
     """Unit horizontal direction of progression (3,), ground frame: the pelvis origin's mean velocity relative
     to the walking surface (pelvis velocity − :func:`belt_velocity`), projected on the ground plane."""
-    relative = _pelvis_velocity(model, motion) - horizontal(belt_velocity(model, motion))
+    relative = pelvis_velocity(model, motion) - horizontal(belt_velocity(model, motion))
     speed = np.linalg.norm(relative)
     if speed < TREADMILL_SPEED / 10:
         raise DataError(f"the pelvis moves {speed:.2g} m/s relative to the walking surface: no direction of "

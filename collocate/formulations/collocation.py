@@ -24,21 +24,22 @@ from pathlib import Path
 import numpy as np
 
 from ..analysis import mechanics, trust
-from ..problem.bounds import BoundContext, KneeFlexionMomentCeiling
+from ..problem.bounds import BoundContext
 from ..analysis.consistency import describe_trial_residuals, trial_residuals
 from ..model.contact_calibration import fit_sphere_offsets, with_sphere_offsets
 from ..conventions import GRAVITY
 from ..data import DataWarning
-from ..problem.goals import Effort, GoalContext
+from ..errors import display_path
+from ..problem.goals import GoalContext
 from .ipopt import peak_memory_mb, progress_line, run_ipopt
 from ..model.model import Model
-from ..problem.description import Problem
+from ..problem.description import Problem, without_knee_penalties
 from ..problem.file import (check_against_trial, load_problem_model, load_problem_trial, problem_error, resolve,
                             transient_warnings)
 from .profile import build_profile, format_profile
 from ..reference import measured_foot_forces, trial_inverse_dynamics, trial_kinematics, trial_knee_moments, trial_motion
 from .schemes import HERMITE_SIMPSON, TRAPEZOIDAL, HermiteSimpson, midpoint_states, scheme
-from .solution import Solution, check_output_folder, write_outputs
+from .solution import Solution, check_output_folder, load_points, write_outputs
 from .transcription import Transcription, TrackingOCP, transcribe
 
 DEFAULT_THREADS = max(1, min(4, os.cpu_count() or 1))
@@ -91,8 +92,9 @@ class CollocationProblem:
         coordinate_bounds = p.coordinate_bounds
         relative = [b for b in coordinate_bounds if b.relative]
         lines.append(f"bounds: {len(coordinate_bounds) - len(relative)} absolute and {len(relative)} around-data "
-                     "coordinate bounds" + (f"; knee flexion moment ≤ {p.kfm_max_pct:g} % of the trial's peaks"
-                                            if p.kfm_max_pct is not None else ""))
+                     "coordinate bounds" + (f"; knee flexion moment ≤ {p.kfm_max_pct:g} % of the "
+                                            f"{p.kfm_ceiling.reference.replace('_', ' ')}'s peaks"
+                                            if p.kfm_ceiling is not None else ""))
         if self.contact_calibration is not None:
             lines.append(self.contact_calibration.describe())
         lines.append(describe_trial_residuals(self.trial_residuals))
@@ -104,7 +106,8 @@ class CollocationProblem:
 
     def solve(self, output_dir: str | os.PathLike | None = None, *, verbose: bool = True, ipopt_output: bool = False,
               progress: bool | None = None, overwrite: bool = False, warm_start: bool = True,
-              profile: bool = False, simulated_baseline: bool = True) -> Solution:
+              profile: bool = False, simulated_baseline: bool | str | os.PathLike = True,
+              initial_guess: dict | None = None) -> Solution:
         """Run Ipopt; write the outputs into ``output_dir`` when given — refused when it holds earlier outputs,
         unless ``overwrite``. The full Ipopt log goes to ``output_dir/ipopt.log``; ``ipopt_output``: Ipopt's own
         output on the terminal too; ``progress``: one line per solve updated in place (iteration, objective,
@@ -113,8 +116,14 @@ class CollocationProblem:
         (``warm_start``: from the IK guess it took 80–160 iterations on real data, against 9–48 for trapezoidal).
         ``profile``: print where the time went (always in ``Solution.profile``). ``simulated_baseline``: also
         solve the same OCP without the design's knee penalties (:meth:`solve_simulated_baseline`), so that every
-        change is reported against the same model, contact and mesh as well as against the measured trial."""
-        tr = self.transcription
+        change is reported against the same model, contact and mesh as well as against the measured trial.
+        ``initial_guess``: start from another solution on the same collocation points (:func:`load_guess` of its
+        ``solution.npz``; e.g. a neighbouring variant of a study) instead of the IK; ignored, with a warning
+        in :attr:`warnings`, when its points differ. The simulated baseline keeps the default guess;
+        ``simulated_baseline`` may name the ``simulated_baseline.npz`` of an earlier solve with the same baseline
+        problem on the same points, which is then reused instead of solved. A knee-flexion-moment ceiling relative
+        to the simulated baseline (``bounds.knee_flexion_moment_reference: simulated_baseline``) solves the
+        baseline first and bounds the design by its KFM peaks."""
         out = Path(output_dir) if output_dir is not None else None
         if out is not None:
             check_output_folder(out, overwrite)
@@ -124,6 +133,25 @@ class CollocationProblem:
             options.setdefault("print_level", 0)
         if progress is None:
             progress = sys.stdout.isatty() and not ipopt_output
+        baseline = None
+        ceiling = self.problem.kfm_ceiling
+        relative = ceiling is not None and ceiling.reference == "simulated_baseline"
+        start_there = self.problem.initial_states == "simulated_baseline"
+        for name, needed in (("bounds.knee_flexion_moment_reference", relative),
+                             ("initial_guess.states", start_there)):
+            if needed and simulated_baseline is False:
+                raise problem_error(self.problem, name, "simulated_baseline needs the simulated baseline solved "
+                                    "(drop --no-simulated-baseline)")
+        if relative or start_there:
+            baseline = self._baseline(simulated_baseline, options, warm_start, progress)
+        if relative:
+            self._bound_by(baseline)
+        if start_there and initial_guess is None and baseline is not None:
+            initial_guess = {"times": baseline.times, "q": baseline.q, "u": baseline.u, "a": baseline.a,
+                             "e": baseline.e}
+        tr = self.transcription
+        if initial_guess is not None:
+            warm_start = self._use_guess(initial_guess) and warm_start
         with tempfile.TemporaryDirectory() as scratch:
             log = out / "ipopt.log" if out is not None else Path(scratch) / "ipopt.log"
             result, warm_seconds = self._run(self.ocp, tr, options, log, warm_start, progress)
@@ -132,8 +160,9 @@ class CollocationProblem:
                                 warm_seconds)
         result.solve_seconds += warm_seconds
         solution = Solution.from_result(self, tr, result, sum(stages.values()), peak_memory_mb(), timings)
-        if simulated_baseline:
-            solution.simulated_baseline = self.solve_simulated_baseline(options, warm_start, progress)
+        if simulated_baseline is not False:
+            solution.simulated_baseline = (baseline if baseline is not None
+                                           else self._baseline(simulated_baseline, options, warm_start, progress))
         if out is not None:
             write_outputs(solution, out)
         if verbose:
@@ -142,12 +171,30 @@ class CollocationProblem:
             print(format_profile(timings))
         return solution
 
+    def _baseline(self, source, options: dict, warm_start: bool, progress: bool):
+        """The simulated baseline: reused from ``source`` (a ``simulated_baseline.npz``) or solved."""
+        if isinstance(source, (str, os.PathLike)):
+            return load_points(self, Path(source))
+        return self.solve_simulated_baseline(options, warm_start, progress)
+
+    def _bound_by(self, baseline) -> None:
+        """Re-transcribe with the KFM ceiling taken from ``baseline``'s KFM peaks (N·m) in the two halves of the
+        affected stance (the baseline is this problem's own when it has no knee penalties)."""
+        if baseline is None:
+            return
+        hs, to = self.knee_moments_pre["stance"]
+        peaks = tuple(float(p) for p in mechanics.peaks(baseline.times, baseline.knee_moments()["kfm_post"], hs, to))
+        t0 = time.perf_counter()
+        self.ocp = replace(self.ocp, bound_context=replace(self.ocp.bound_context, kfm_peaks_nm=peaks))
+        self.transcription = transcribe(self.ocp, parallel=self.parallel, threads=self.threads,
+                                        compile_kernels=self.compile_kernels)
+        self.stages["transcription (KFM ceiling from the simulated baseline)"] = time.perf_counter() - t0
+
     def simulated_baseline_ocp(self) -> TrackingOCP | None:
         """The OCP of the simulated baseline: the same model, contact, window, mesh, scheme, tracking and bounds,
         without the design's knee penalties (every effort factor 1, no knee-flexion-moment ceiling); None when the
         problem has none (its own solution is then the baseline)."""
-        goals = tuple(replace(g, factors={}) if isinstance(g, Effort) and g.factors else g for g in self.ocp.goals)
-        bounds = tuple(b for b in self.ocp.bounds if not isinstance(b, KneeFlexionMomentCeiling))
+        goals, bounds = without_knee_penalties(self.ocp.goals, self.ocp.bounds)
         if goals == self.ocp.goals and bounds == self.ocp.bounds:
             return None
         return replace(self.ocp, goals=goals, bounds=bounds)
@@ -164,6 +211,18 @@ class CollocationProblem:
                                              "simulated baseline")
         result.solve_seconds += warm_seconds
         return Solution.from_result(self, tr, result, tr.build_seconds, peak_memory_mb())
+
+    def _use_guess(self, guess: dict) -> bool:
+        """Set the transcription's initial point from ``guess`` (times, q, u, a, e at the collocation points);
+        False when set (no trapezoidal warm start needed), True when the points differ (the guess is ignored)."""
+        tr = self.transcription
+        times = np.asarray(guess["times"], float)
+        if times.shape != tr.times.shape or not np.allclose(times, tr.times, atol=1e-9):
+            self.warnings.append(f"initial guess ignored: its {times.size} collocation points are not this "
+                                 f"problem's {tr.times.size}")
+            return True
+        tr.x0 = _guess_vector(tr, guess)
+        return False
 
     def _run(self, ocp: TrackingOCP, tr: Transcription, options: dict, log: Path, warm_start: bool, progress: bool,
              label: str = ""):
@@ -246,14 +305,35 @@ def calibrate_contact(problem: Problem, model: Model, trial, times, floor_veloci
     return with_sphere_offsets(model, calibration.offsets), calibration
 
 
+#: a given belt velocity more than this far (m/s) from the trial's own estimate (:func:`mechanics.belt_velocity`),
+#: and more than :data:`BELT_MISMATCH_FRACTION` of it, does not fit the trial
+BELT_MISMATCH_M_S = 0.25
+BELT_MISMATCH_FRACTION = 0.25
+
+
 def _floor_velocity(problem: Problem, model: Model, trial, times) -> np.ndarray:
-    """The walking surface's velocity (m/s, ground frame): given, detected ("auto"), or at rest."""
+    """The walking surface's velocity (m/s, ground frame): given, detected ("auto"), or at rest. A given belt is
+    checked against the trial's own estimate (overground: zero, the pelvis progresses; treadmill: the stance
+    ankle's velocity): a belt given for an overground trial, or one far from the treadmill's estimate, is a
+    :class:`ProblemError` at ``trial.belt_velocity_m_s``."""
     if problem.belt_velocity is None:
         return np.zeros(3)
+    motion = trial_motion(model, trial, times, problem.filter, problem.affected_side)
+    estimate = mechanics.belt_velocity(model, motion, problem.event_threshold_n)
     if problem.belt_velocity == "auto":
-        motion = trial_motion(model, trial, times, problem.filter, problem.affected_side)
-        return mechanics.belt_velocity(model, motion, problem.event_threshold_n)
-    return np.asarray(problem.belt_velocity, float)
+        return estimate
+    given = np.asarray(problem.belt_velocity, float)
+    gap = float(np.linalg.norm(mechanics.horizontal(given - estimate)))
+    if gap > max(BELT_MISMATCH_M_S, BELT_MISMATCH_FRACTION * float(np.linalg.norm(estimate))):
+        pelvis = float(np.linalg.norm(mechanics.pelvis_velocity(model, motion)))
+        fmt = lambda v: "[" + ", ".join(f"{x:.2f}" for x in v) + "]"  # noqa: E731
+        what = (f"the pelvis progresses at {pelvis:.2f} m/s, so the trial is overground (belt 0)"
+                if pelvis >= mechanics.TREADMILL_SPEED else
+                f"the trial's stance ankle gives a belt of {fmt(estimate)} m/s (`auto`)")
+        raise problem_error(problem, "trial.belt_velocity_m_s",
+                            f"belt velocity {fmt(given)} m/s does not fit {display_path(problem.ik)}: {what}; give "
+                            "null for overground, auto, or the treadmill's speed")
+    return given
 
 
 def _guess_excitation(problem: Problem, model: Model, trial):
@@ -301,6 +381,17 @@ def _trapezoidal_warm_start(built: CollocationProblem, ocp: TrackingOCP, tr: Tra
     v["a"] = np.gradient(v["u"], trap.times, axis=0)
     _, qm, um, am, em = midpoint_states(trap.times, v["q"], v["u"], v["a"], v["e"])
     full = HERMITE_SIMPSON.interleave(v, {"q": qm, "u": um, "a": am, "e": em})
-    x0 = np.hstack([full[name] for name in ("q", "u", "a", "e")]) / tr.scale
+    return _guess_vector(tr, full), time.perf_counter() - t0
+
+
+def _guess_vector(tr: Transcription, values: dict) -> np.ndarray:
+    """The scaled NLP point of ``values`` (q, u, a, e: points × n, SI), clipped to the variable bounds."""
+    x0 = np.hstack([np.asarray(values[name], float) for name in ("q", "u", "a", "e")]) / tr.scale
     shape = (tr.times.size, -1)
-    return np.clip(x0, tr.lbx.reshape(shape), tr.ubx.reshape(shape)).ravel(), time.perf_counter() - t0
+    return np.clip(x0, tr.lbx.reshape(shape), tr.ubx.reshape(shape)).ravel()
+
+
+def load_guess(path: str | os.PathLike) -> dict:
+    """An initial guess from a solve's ``solution.npz`` (times s; q, u, a, e at the collocation points, SI)."""
+    with np.load(path) as data:
+        return {k: data[k] for k in ("times", "q", "u", "a", "e")}

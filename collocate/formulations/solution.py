@@ -5,7 +5,9 @@ Outputs of ``collocate solve`` (all OpenSim formats, ground frame, SI units):
 ``controls.sto`` (excitations per actuator, dimensionless), ``grf.mot`` + ``grf_external_loads.xml`` (the contact
 model's ground reactions per foot: force N, CoP m, free moment N·m), ``knee_moments.sto`` (external KAM/KFM of the
 affected leg, pre = inverse dynamics of the trial, post = simulation, sim_pre = the simulated baseline),
-``summary.json`` and ``ipopt.log``.
+``summary.json``, ``ipopt.log`` and ``solution.npz`` (times s and q, q̇, q̈, e at every collocation point, SI: the
+initial guess of a warm-started solve, :func:`collocate.formulations.collocation.load_guess`; :func:`save_points`),
+with ``simulated_baseline.npz`` likewise for the simulated baseline (reused by a study's variants).
 """
 
 from __future__ import annotations
@@ -178,23 +180,34 @@ class Solution:
                 "horizontal_grf_rms_pct_bw": {side: f["horizontal_pct_bw"] for side, f in fit.items()},
                 "cop_rms_mm": {side: f["cop_mm"] for side, f in fit.items()}}
 
+    def versus_simulated(self) -> dict | None:
+        """Peaks (N·m) with the simulated baseline as ``pre``: ``{"kam_peaks_nm"|"kfm_peaks_nm": {"pre", "post"}}``;
+        None without a simulated baseline."""
+        if self.simulated_baseline is None:
+            return None
+        base, peaks = self.simulated_baseline.peak_summary(), self.peak_summary()
+        return {f"{m}_peaks_nm": {"pre": base[f"{m}_peaks_nm"]["post"], "post": peaks[f"{m}_peaks_nm"]["post"]}
+                for m in ("kam", "kfm")}
+
     def headline(self) -> str:
+        """The result line: status, iterations, times; the KAM and KFM peaks against the simulated baseline (same
+        model, contact and mesh, knee penalties off) with the measured trial beside them, and paper 004's outcome
+        against the simulated baseline (against the measured trial without one)."""
         peaks = self.peak_summary()
-        kam, kfm = peaks["kam_peaks_nm"], peaks["kfm_peaks_nm"]
         fmt = lambda p: f"{p['pre'][0]:.1f}/{p['pre'][1]:.1f} → {p['post'][0]:.1f}/{p['post'][1]:.1f} N·m"  # noqa: E731
-        result = paper_outcome(peaks)
+        versus = self.versus_simulated()
+        result = paper_outcome(versus or peaks)
         verdict = "both KAM peaks lower, KFM peaks within +5 %" if result["met"] else "not paper 004's outcome"
         if not all(result["kfm_peaks_within_5_pct"]) and self.setup.problem.kfm_max_pct is None:
             verdict += " (bounds.knee_flexion_moment_max_pct bounds the KFM peaks)"
-        line = (f"{self.status} after {self.iterations} iterations in {self.solve_seconds:.1f} s "
-                f"(build {self.build_seconds:.1f} s); KAM peaks {fmt(kam)}; KFM peaks {fmt(kfm)}; {verdict}")
-        if self.simulated_baseline is not None:
-            base = self.simulated_baseline.peak_summary()
-            versus = {m: {"pre": base[f"{m}_peaks_nm"]["post"], "post": peaks[f"{m}_peaks_nm"]["post"]}
-                      for m in ("kam", "kfm")}
-            line += (f"; against the simulated baseline (same model, contact and mesh, knee penalties off): KAM "
-                     f"{fmt(versus['kam'])}, KFM {fmt(versus['kfm'])}")
-        return line
+        head = (f"{self.status} after {self.iterations} iterations in {self.solve_seconds:.1f} s "
+                f"(build {self.build_seconds:.1f} s)")
+        measured = f"KAM {fmt(peaks['kam_peaks_nm'])}, KFM {fmt(peaks['kfm_peaks_nm'])}"
+        if versus is None:
+            return f"{head}; against the measured trial: {measured}; {verdict}"
+        return (f"{head}; against the simulated baseline (same model, contact and mesh, knee penalties off): KAM "
+                f"{fmt(versus['kam_peaks_nm'])}, KFM {fmt(versus['kfm_peaks_nm'])}; {verdict}; against the measured "
+                f"trial: {measured}")
 
 
 KFM_TOLERANCE = 1.05  # paper 004 / issue 5: no KFM peak more than 5 % above the trial's
@@ -207,6 +220,17 @@ def paper_outcome(peaks: dict) -> dict:
     lower = [post < pre for pre, post in zip(kam["pre"], kam["post"])]
     within = [post <= KFM_TOLERANCE * pre for pre, post in zip(kfm["pre"], kfm["post"])]
     return {"kam_peaks_lower": lower, "kfm_peaks_within_5_pct": within, "met": all(lower + within)}
+
+
+def reference_outcome(solution: Solution) -> dict:
+    """``summary.json["paper_outcome"]``: :func:`paper_outcome` against the simulated baseline (``reference``:
+    ``"simulated_baseline"``) with the one against the measured trial beside it (``vs_measured``); against the
+    measured trial alone (``reference``: ``"measured"``) when there is no simulated baseline."""
+    measured = paper_outcome(solution.peak_summary())
+    versus = solution.versus_simulated()
+    if versus is None:
+        return {"reference": "measured", **measured}
+    return {"reference": "simulated_baseline", **paper_outcome(versus), "vs_measured": measured}
 
 
 def grf_fit(simulated, measured, body_weight_n: float) -> dict:
@@ -231,6 +255,32 @@ def _table(times, labels, columns) -> Table:
 OUTPUT_MARKERS = ("summary.json", "states.sto", "knee_moments.sto")
 
 
+def save_points(solution: Solution, path: Path) -> None:
+    """``path`` (.npz): times (s) and q, q̇, q̈, e at every collocation point (SI), and the solver's figures (JSON
+    ``meta``): what :func:`load_points` needs to stand in for the solve on the same points."""
+    meta = {"status": solution.status, "success": bool(solution.success), "iterations": int(solution.iterations),
+            "objective": float(solution.objective), "terms": solution.terms,
+            "build_seconds": float(solution.build_seconds), "solve_seconds": float(solution.solve_seconds),
+            "peak_memory_mb": float(solution.peak_memory_mb)}
+    np.savez(path, times=solution.times, q=solution.q, u=solution.u, a=solution.a, e=solution.e,
+             meta=np.array(json.dumps(meta)))
+
+
+def load_points(setup, path: Path) -> Solution:
+    """The :class:`Solution` saved by :func:`save_points`, on ``setup`` (a ``CollocationProblem`` with the same
+    collocation points; a :class:`CollocateError` when they differ)."""
+    with np.load(path) as data:
+        arrays = {k: data[k] for k in ("times", "q", "u", "a", "e")}
+        meta = json.loads(str(data["meta"]))
+    points = setup.transcription.times
+    if arrays["times"].shape != points.shape or not np.allclose(arrays["times"], points, atol=1e-9):
+        raise CollocateError(f"its {arrays['times'].size} collocation points are not this problem's {points.size}",
+                             source=str(path))
+    return Solution(setup, setup.transcription, arrays["times"], arrays["q"], arrays["u"], arrays["a"], arrays["e"],
+                    meta["status"], meta["success"], meta["iterations"], meta["objective"], meta["terms"],
+                    meta["build_seconds"], meta["solve_seconds"], meta["peak_memory_mb"])
+
+
 def check_output_folder(out: Path, overwrite: bool = False) -> None:
     """Refuse to write into a folder that holds earlier outputs (:data:`OUTPUT_MARKERS`), unless ``overwrite``."""
     found = [name for name in OUTPUT_MARKERS if (Path(out) / name).is_file()]
@@ -247,6 +297,9 @@ def write_outputs(solution: Solution, out: Path) -> None:
                                              [solution.q, solution.u]), name="states")
     write_storage(out / "controls.sto", _table(solution.times, [a.name for a in model.actuators], [solution.e]),
                   name="controls")
+    save_points(solution, out / "solution.npz")
+    if solution.simulated_baseline is not None:
+        save_points(solution.simulated_baseline, out / "simulated_baseline.npz")
     feet = solution.foot_reactions()
     write_storage(out / "grf.mot", grf_table(solution.times, feet), name="grf")
     write_external_loads(out / "grf_external_loads.xml", "grf.mot")
@@ -353,8 +406,9 @@ def summary_dict(solution: Solution, log: Path | None = None) -> dict:
         "objective": solution.objective,
         "objective_terms": solution.terms,
         **peaks,
-        "paper_outcome": paper_outcome(peaks),
+        "paper_outcome": reference_outcome(solution),
         "kfm_peak_experimental_nm": solution.setup.kfm_peak_nm,
+        "kfm_ceiling": _kfm_ceiling(solution),
         "tracking_quality": solution.tracking_quality(),
         "trial_residuals": solution.setup.trial_residuals,
         "floor_velocity_m_s": [float(v) for v in solution.floor_velocity],
@@ -372,6 +426,16 @@ def summary_dict(solution: Solution, log: Path | None = None) -> dict:
                      "mujoco": mujoco.__version__, "python": platform.python_version()},
         "problem_hash": problem_hash(solution.setup.problem),
     }
+
+
+def _kfm_ceiling(solution: Solution) -> dict | None:
+    """The knee-flexion-moment ceiling a design was bounded by: ``max_pct``, ``reference`` and the reference's
+    KFM peaks (N·m) of the two halves of the stance; None without one."""
+    ceiling = solution.setup.problem.kfm_ceiling
+    if ceiling is None:
+        return None
+    return {"max_pct": ceiling.max_pct, "reference": ceiling.reference,
+            "reference_peaks_nm": [float(p) for p in solution.setup.ocp.bound_context.kfm_peaks_nm]}
 
 
 def _ipopt_version(log: Path | None) -> str:

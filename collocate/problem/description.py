@@ -11,12 +11,12 @@ from __future__ import annotations
 import hashlib
 import json
 import os
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass, field, replace
 
 from .bounds import CoordinateBound, KneeFlexionMomentCeiling, PathBound
 from ..conventions import other_side
 from ..data.processing import FilterSpec
-from .goals import Goal
+from .goals import Effort, Goal
 
 
 @dataclass(frozen=True)
@@ -57,7 +57,7 @@ class Problem:
     # CoordinateBound and KneeFlexionMomentCeiling objects (collocate.problem.bounds)
     bounds: tuple[PathBound, ...] = ()
     zero_initial_excitations: tuple[str, ...] = ()  # actuators whose initial-guess excitation is 0
-    initial_states: str = "data"  # "data": q from IK, q̇ from a smooth fit
+    initial_states: str = "data"  # "data": q from IK, q̇ from a smooth fit; "simulated_baseline": its solution
     initial_excitations: str = "inverse_dynamics"  # "inverse_dynamics": ID torque / optimal force; or "zero"
     # ± (rad for hinges, m for slides) around the data for coordinates without a relative bound of their own;
     # problem_file.resolve() turns it into explicit relative entries of ``bounds``
@@ -83,9 +83,30 @@ class Problem:
         return tuple(b for b in self.bounds if isinstance(b, CoordinateBound))
 
     @property
+    def kfm_ceiling(self) -> KneeFlexionMomentCeiling | None:
+        """The knee-flexion-moment ceiling (``bounds.knee_flexion_moment_*``), None when off."""
+        return next((b for b in self.bounds if isinstance(b, KneeFlexionMomentCeiling)), None)
+
+    @property
     def kfm_max_pct(self) -> float | None:
         """``bounds.knee_flexion_moment_max_pct`` (%), None when off."""
-        return next((b.max_pct for b in self.bounds if isinstance(b, KneeFlexionMomentCeiling)), None)
+        return None if self.kfm_ceiling is None else self.kfm_ceiling.max_pct
+
+
+def without_knee_penalties(goals, bounds) -> tuple[tuple, tuple]:
+    """(goals, bounds) of the simulated baseline: every effort factor 1 (no knee-adduction factor, no KFM rule)
+    and no knee-flexion-moment ceiling; the rest unchanged."""
+    goals = tuple(replace(g, factors={}) if isinstance(g, Effort) and g.factors else g for g in goals)
+    return goals, tuple(b for b in bounds if not isinstance(b, KneeFlexionMomentCeiling))
+
+
+def simulated_baseline_problem(problem: Problem) -> Problem | None:
+    """The problem of the simulated baseline (:func:`without_knee_penalties`), or None when ``problem`` has no
+    knee penalties (it is its own baseline)."""
+    goals, bounds = without_knee_penalties(problem.goals, problem.bounds)
+    if goals == problem.goals and bounds == problem.bounds:
+        return None
+    return replace(problem, goals=goals, bounds=bounds)
 
 
 PATH_FIELDS = ("model", "ik", "grf")

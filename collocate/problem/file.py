@@ -115,12 +115,23 @@ def _string_keys(value):
     return value
 
 
-def _parse(text: str, source) -> tuple[dict, dict]:
+def read_yaml(source: str, kind: str, expected: str = "model, participant, trial, ...") -> tuple[dict, dict]:
+    """:func:`parse_yaml` of the file ``source``; ``kind`` names it in the error when it cannot be read."""
+    try:
+        with open(source, encoding="utf-8") as f:
+            text = f.read()
+    except OSError as exc:
+        raise ProblemError(f"cannot read {kind}: {exc.strerror}", source=source) from None
+    return parse_yaml(text, source, expected)
+
+
+def parse_yaml(text: str, source, expected: str = "model, participant, trial, ...") -> tuple[dict, dict]:
+    """(document with string keys, {dotted field: line}) of YAML ``text``; errors name ``source`` and the line."""
     loader = _Loader(text)
     try:
         node = loader.get_single_node()
         if node is None:
-            raise ProblemError("empty file; expected a map with model, participant, trial, ...", source, "line 1")
+            raise ProblemError(f"empty file; expected a map with {expected}", source, "line 1")
         locations = {"": node.start_mark.line + 1}
         _record_lines(node, "", locations, source)
         return _string_keys(loader.construct_document(node)), locations
@@ -265,9 +276,10 @@ def _explain(err) -> tuple[str, str]:
     return path, err.message
 
 
-def _validate(data, locations: dict, source) -> None:
-    """Raise the first schema error (by line; missing keys last) as a one-line :class:`ProblemError`."""
-    errors = [(e.validator == "required", *_explain(e)) for e in _VALIDATOR.iter_errors(data)]
+def validate_document(data, locations: dict, source, validator=_VALIDATOR) -> None:
+    """Raise the first error of ``validator`` (a jsonschema validator; default: the problem schema's) on ``data``,
+    by line, missing keys last, as a one-line :class:`ProblemError`."""
+    errors = [(e.validator == "required", *_explain(e)) for e in validator.iter_errors(data)]
     if not errors:
         return
     _, path, message = min(errors, key=lambda e: (e[0], _line_number(locations, e[1])))
@@ -384,7 +396,10 @@ class _Builder:
                 found.append(CoordinateBound(self.placeholders(field, pattern), lower, upper,
                                              relative=kind != "absolute"))
         if spec["knee_flexion_moment_max_pct"] is not None:
-            found.append(KneeFlexionMomentCeiling(float(spec["knee_flexion_moment_max_pct"])))
+            found.append(KneeFlexionMomentCeiling(float(spec["knee_flexion_moment_max_pct"]),
+                                                  spec["knee_flexion_moment_reference"]))
+        elif spec["knee_flexion_moment_reference"] != "trial":
+            raise self.error("bounds.knee_flexion_moment_reference", "needs bounds.knee_flexion_moment_max_pct")
         return tuple(found)
 
     def solver(self, spec: dict) -> dict:
@@ -432,14 +447,9 @@ def load_problem(path: str | os.PathLike, overrides=()) -> Problem:
     directory. Coordinate and actuator patterns stay unexpanded until :func:`resolve`.
     """
     source = os.fspath(path)
-    try:
-        with open(source, encoding="utf-8") as f:
-            text = f.read()
-    except OSError as exc:
-        raise ProblemError(f"cannot read problem file: {exc.strerror}", source=source) from None
-    data, locations = _parse(text, source)
+    data, locations = read_yaml(source, "problem file")
     apply_overrides(data, overrides, locations, source)
-    _validate(data, locations, source)
+    validate_document(data, locations, source)
     return _Builder(source, locations).build(data)
 
 
