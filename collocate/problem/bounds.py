@@ -3,8 +3,9 @@ point, on top of the model's ranges and [−1, 1].
 
 * :class:`CoordinateBound` — one coordinate within fixed limits, or within limits around the data
   (paper 004: the affected knee adduction within ±10° of its IK value);
-* :class:`KneeFlexionMomentCeiling` — the affected knee's external flexion moment at most a percentage of the
-  trial's peak in each half of the stance, as bounds on the knee-flexion excitation (not in paper 004).
+* :class:`KneeFlexionMomentCeiling` — the affected knee's external flexion moment at most a percentage of a
+  reference's peak in each half of the stance (the trial's, or the simulated baseline's), as bounds on the
+  knee-flexion excitation (not in paper 004).
 
 A bound reads a :class:`BoundContext` and changes the (lower, upper) arrays it is handed, in place.
 Units: rad for hinges, m for slides, excitations dimensionless, moments N·m.
@@ -26,9 +27,9 @@ KFM_BOUND_MARGIN = 1e-7
 
 @dataclass(frozen=True)
 class BoundContext:
-    """What a bound may read: the model, the affected side, the reference ``q`` (len(times) × n, rad/m) at the
-    times in question, the affected stance (heel strike, toe-off; s), the trial's KFM peaks of its two halves
-    (N·m) and ``error(field, message)`` naming the problem file's field."""
+    """What a bound may read: the model, the affected side, the affected stance (heel strike, toe-off; s), the
+    KFM peaks of its two halves (N·m; the trial's, or the simulated baseline's for a ceiling relative to it) and
+    ``error(field, message)`` naming the problem file's field."""
 
     model: object
     side: str
@@ -71,9 +72,13 @@ class CoordinateBound(PathBound):
 class KneeFlexionMomentCeiling(PathBound):
     """The affected knee's external flexion moment −s·F·e (s = the knee_angle coordinate's flexion sign, F = the
     actuator's optimal force, N·m) at most peak + (max_pct − 100) % of |peak| in each half of the stance, with the
-    trial's peaks (N·m) of those halves; no bound outside the stance. ``bounds.knee_flexion_moment_max_pct``."""
+    reference's peaks (N·m) of those halves (:attr:`BoundContext.kfm_peaks_nm`); no bound outside the stance.
+    ``bounds.knee_flexion_moment_max_pct``; ``reference`` (``bounds.knee_flexion_moment_reference``): ``"trial"``
+    (its inverse dynamics) or ``"simulated_baseline"`` (the same OCP without knee penalties, solved first; then
+    no KFM peak of the design exceeds the simulated baseline's by more than max_pct − 100 %)."""
 
     max_pct: float
+    reference: str = "trial"
 
     FIELD = "bounds.knee_flexion_moment_max_pct"
 

@@ -136,10 +136,17 @@ SCHEMA: dict = {
                 "description": "not in paper 004: the affected knee's external flexion moment (N·m) at most this "
                                "percent of the trial's peak, in each half of the stance (e.g. 105); a bound on the "
                                "knee flexion actuator's excitation. null: no bound"},
+            "knee_flexion_moment_reference": {
+                "enum": ["trial", "simulated_baseline"], "default": "trial",
+                "description": "what knee_flexion_moment_max_pct is a percent of: the trial's KFM peaks (its inverse "
+                               "dynamics), or the simulated baseline's (the same problem without knee penalties, "
+                               "solved first)"},
         }, default={}),
         "initial_guess": _obj("the initial guess", {
-            "states": {"enum": ["data"], "default": "data",
-                       "description": "data: q from IK, q̇ from a smooth fit"},
+            "states": {"enum": ["data", "simulated_baseline"], "default": "data",
+                       "description": "data: q from IK, q̇ from a smooth fit (excitations as below); "
+                                      "simulated_baseline: the simulated baseline's solution (states and excitations; "
+                                      "it is solved first, from the data)"},
             "excitations": {"enum": ["inverse_dynamics", "zero"], "default": "inverse_dynamics",
                             "description": "inverse_dynamics: ID torque / optimal force; zero: all zero"},
             "zero_excitations": {"type": "array", "default": [], "items": _str(_ACTUATOR_DOC, minLength=1),
