@@ -20,6 +20,8 @@ COMMANDS = {
                      "KAM-reduction problem on it and print the KAM/KFM peaks before → after"),
     "solve": ("solve", "solve a problem file (YAML) by direct collocation; write states, controls, GRF, knee "
                        "moments and summary.json"),
+    "study": ("study", "solve every participant, trial, problem and variant of a study file (YAML) in parallel; "
+                       "resumable; study.json and report.html"),
     "report": ("report", "write a self-contained HTML report (peaks, steps, lever arms, figures, animation) of "
                          "solve output folders"),
     "baseline": ("baseline", "inverse dynamics of a trial with its measured GRF: id.sto, knee_moments.sto "

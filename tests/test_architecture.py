@@ -11,7 +11,7 @@ import pytest
 
 PACKAGE = Path(__file__).resolve().parents[1] / "collocate"
 #: third-party modules that may be imported inside a function: optional at run time
-DEFERRED_ALLOWED = {"ezc3d"}
+DEFERRED_ALLOWED = {"ezc3d", "distributed"}  # optional dependencies (extras)
 
 
 def _modules(root: Path) -> dict[str, Path]:

@@ -142,3 +142,47 @@ def lever_arms_figure(summaries):
     panels = [(lambda s, p: 100 * s["lever_arm"][p]["frontal_abs_m"], "lever arm (cm)", "Frontal plane"),
               (lambda s, p: 100 * s["lever_arm"][p]["sagittal_abs_m"], "lever arm (cm)", "Sagittal plane")]
     return _panels(panels, summaries, 2, 4.6)
+
+
+SIMULATED = "#7f8c8d"
+
+
+def peak_bars_figure(trials, peaks: dict):
+    """Knee-moment peaks per trial (paper 004 Fig. 1): for KAM and KFM, the first and second peak (N·m) of the
+    measured trial (pre), the simulated baseline (when given) and the design (post). ``peaks``:
+    ``{"kam"|"kfm": {"pre"|"simulated"|"post": [[first, second] per trial] or None}}``."""
+    with style():
+        fig, axes = plt.subplots(1, 4, figsize=(max(8.0, 1.1 * len(trials) * 4), 2.9), sharey=False)
+        x = np.arange(len(trials))
+        for col, (moment, k) in enumerate((m, k) for m in ("kam", "kfm") for k in (0, 1)):
+            ax = axes[col]
+            series = [(name, colour) for name, colour in (("pre", PRE), ("simulated", SIMULATED), ("post", POST))
+                      if peaks[moment].get(name) is not None]
+            width = 0.8 / len(series)
+            for s, (name, colour) in enumerate(series):
+                values = [row[k] if row is not None else np.nan for row in peaks[moment][name]]
+                ax.bar(x + (s - (len(series) - 1) / 2) * width, values, width, color=colour,
+                       label={"pre": "measured", "simulated": "simulated baseline", "post": "design"}[name])
+            ax.set_xticks(x, trials, rotation=45, ha="right")
+            ax.set(ylabel="N·m", title=f"{moment.upper()} {'first' if k == 0 else 'second'} peak")
+        handles, labels = axes[0].get_legend_handles_labels()
+        fig.tight_layout(rect=(0, 0, 1, 0.9))
+        fig.legend(handles, labels, loc="upper center", ncol=len(labels))
+    return fig
+
+
+def tradeoff_figure(points):
+    """KAM reduction (%) of each peak against the joint-angle RMS change (deg), one point per variant.
+    ``points``: [(label, rms_deg, [first %, second %]), ...]."""
+    with style():
+        fig, ax = plt.subplots(figsize=(4.6, 3.2))
+        rms = np.array([p[1] for p in points], float)
+        for k, marker in ((0, "o"), (1, "s")):
+            ax.plot(rms, [p[2][k] for p in points], marker=marker, lw=0.8,
+                    label=f"{'first' if k == 0 else 'second'} KAM peak")
+        for label, x, y in points:
+            ax.annotate(label, (x, max(y)), fontsize=7, xytext=(3, 3), textcoords="offset points")
+        ax.set(xlabel="joint-angle RMS change (deg)", ylabel="KAM reduction (%)", title="Trade-off over variants")
+        ax.legend()
+        fig.tight_layout()
+    return fig
