@@ -149,7 +149,7 @@ def test_numbers_match_summary_json(report, solved):
             value = leaf(stored[attrs["data-trial"]], attrs["data-key"])
             expected = None if value is None else scale * value
             trial_values += 1
-        elif attrs["data-key"].startswith(("kam_peaks_nm.", "kfm_peaks_nm.")):  # the solve's own peaks
+        elif attrs["data-key"].startswith(("kam_peaks_nm.", "kfm_peaks_nm.", "simulated_baseline.")):  # the solve's own
             values = np.array([leaf(s, attrs["data-key"]) for s in stored.values()], float) * scale
             expected = values.mean()
             stats_checked.add((attrs["data-key"], attrs["data-stat"]))
@@ -175,10 +175,16 @@ def test_headline_counts_the_trials_with_paper_outcome(report, solved):
     _, text, _ = report
     headline = text.split("<section id='headline'>", 1)[1].split("</section>", 1)[0]
     stored = summaries(solved).values()
-    met = sum(all(post < pre for pre, post in zip(s["kam_peaks_nm"]["pre"], s["kam_peaks_nm"]["post"]))
-              and all(post <= 1.05 * pre for pre, post in zip(s["kfm_peaks_nm"]["pre"], s["kfm_peaks_nm"]["post"]))
-              for s in stored)
-    assert f"more than 5 % higher): {met} of {len(stored)} trial(s)" in headline
+
+    def met(kam_pre, kfm_pre, s):
+        return (all(post < pre for pre, post in zip(kam_pre, s["kam_peaks_nm"]["post"]))
+                and all(post <= 1.05 * pre for pre, post in zip(kfm_pre, s["kfm_peaks_nm"]["post"])))
+
+    simulated = sum(met(s["simulated_baseline"]["kam_peaks_nm"], s["simulated_baseline"]["kfm_peaks_nm"], s)
+                    for s in stored)
+    measured = sum(met(s["kam_peaks_nm"]["pre"], s["kfm_peaks_nm"]["pre"], s) for s in stored)
+    assert f"higher) against the simulated baseline: {simulated} of {len(stored)} trial(s)" in headline
+    assert f"higher) against the measured trial: {measured} of {len(stored)} trial(s)" in headline
 
 
 def test_headline_lists_peaks_lever_arm_and_step_width(report):

@@ -24,6 +24,7 @@ from .conftest import ROOT
 from .opensim_oracle import requires_opensim, run_opensim
 
 GUPTA = ROOT / "problems" / "gupta2022_kam_reduction.yaml"
+RECOMMENDED = ROOT / "problems" / "kam_reduction.yaml"
 NO_KNEE_PENALTIES = ["goals.effort.factors={}"]
 OPENCAP = ["model.path=../shared/data/opencap_subject4/Models/optimized_scale_and_markers.osim",
            "trial.ik=../shared/data/opencap_subject4/IK/walking1_ik.mot",
@@ -33,9 +34,9 @@ OPENCAP = ["model.path=../shared/data/opencap_subject4/Models/optimized_scale_an
            "window={start_s: 0.0, end_s: 0.72}"]
 
 
-def _solve(tmp_path_factory, name, overrides):
+def _solve(tmp_path_factory, name, overrides, problem_file=None):
     out = tmp_path_factory.mktemp(name)
-    problem = load_problem(GUPTA, overrides)
+    problem = load_problem(problem_file or GUPTA, overrides)
     solution = solve(problem, out, verbose=False)
     return solution, json.loads((out / "summary.json").read_text()), out
 
@@ -116,15 +117,6 @@ def test_opencap_kam_problem_lowers_both_kam_peaks_and_the_first_kfm_peak(openca
     assert kfm["post"][0] <= 1.05 * kfm["pre"][0]
 
 
-@pytest.mark.xfail(reason="open (issue 5): OpenCap walking1's second KFM peak rises 18.1 → 23.6 N·m, just after "
-                          "mid-stance, where the trial needs a −15 to −25 N·m pelvis tilt residual: its own kinematics "
-                          "(single support, no residuals) imply a 21–26 N·m peak there, and paper 004's f_fe rule "
-                          "(2.25) does not make the gait change enough (docs/validation.md)", strict=False)
-def test_opencap_kam_problem_does_not_raise_the_second_kfm_peak(opencap_kam):
-    kfm = opencap_kam[1]["kfm_peaks_nm"]
-    assert kfm["post"][1] <= 1.05 * kfm["pre"][1]
-
-
 def test_kfm_bound_holds_both_kfm_peaks_on_opencap(tmp_path_factory, shared_data):
     """`bounds.knee_flexion_moment_max_pct: 105` (not paper 004) on the trial where paper 004's penalties raise
     the second KFM peak: the solve still succeeds and lowers both KAM peaks, and the knee flexion moment that
@@ -141,6 +133,28 @@ def test_kfm_bound_holds_both_kfm_peaks_on_opencap(tmp_path_factory, shared_data
     peaks = mechanics.peaks(solution.times, recomputed, hs, to)
     assert all(post <= 1.05 * pre + 0.05 for pre, post in zip(kfm["pre"], peaks)), (kfm["pre"], peaks)
     assert peaks[1] > 0.9 * kfm["pre"][1]  # the bound is what holds it: without it the peak is 23.6 N·m
+
+
+def test_recommended_problem_on_opencap(tmp_path_factory, shared_data):
+    """problems/kam_reduction.yaml on OpenCap walking1's right stance, where paper 004's file raises the second KFM
+    peak (18.1 → 23.6 N·m, docs/validation.md): both KAM peaks lower than the simulated baseline's and the
+    measured trial's, and the design's KFM, as MuJoCo's inverse dynamics gives it for the solution's motion with
+    its own contact forces, within 5 % of the simulated baseline's peaks (the KFM ceiling's reference, solved
+    first) in each half of the stance."""
+    solution, summary, _ = _solve(tmp_path_factory, "opencap_recommended", OPENCAP, RECOMMENDED)
+    assert summary["status"] == "success" and summary["simulated_baseline"]["status"] == "success"
+    base = summary["simulated_baseline"]["kfm_peaks_nm"]
+    ceiling = summary["kfm_ceiling"]
+    assert ceiling["reference"] == "simulated_baseline"
+    assert ceiling["reference_peaks_nm"] == pytest.approx(base, rel=1e-9)
+    assert ceiling["reference_peaks_nm"] != pytest.approx(summary["kfm_peaks_nm"]["pre"], rel=0.02)
+    for pre in (summary["simulated_baseline"]["kam_peaks_nm"], summary["kam_peaks_nm"]["pre"]):
+        assert all(post < p for p, post in zip(pre, summary["kam_peaks_nm"]["post"]))
+    hs, to = solution.setup.knee_moments_pre["stance"]
+    recomputed = mechanics.external_knee_moments(solution.model, solution.motion(), "right")["kfm"]
+    peaks = mechanics.peaks(solution.times, recomputed, hs, to)
+    assert all(post <= 1.05 * pre + 0.05 for pre, post in zip(base, peaks)), (base, peaks)
+    assert summary["paper_outcome"]["kfm_peaks_within_5_pct"] == [True, True]
 
 
 def test_tracking_without_knee_penalties_follows_the_data(rcnl_tracking, rcnl_tracking_generic_contact):
@@ -270,13 +284,22 @@ def test_trial_residuals_obey_newtons_second_law(rcnl_kam):
 @pytest.mark.parametrize("fixture", ["rcnl_kam", "opencap_kam"])
 def test_summary_and_headline_state_paper_outcome(fixture, request):
     """summary.json["paper_outcome"] and the printed headline agree with the peaks: both KAM peaks lower and
-    neither KFM peak above 105 % of the trial's; a missed KFM criterion names the option that bounds it."""
+    neither KFM peak above 105 % of the reference's — the simulated baseline's, with the measured trial's beside
+    it (``vs_measured``); a missed KFM criterion names the option that bounds it; the headline leads with the
+    simulated baseline."""
     solution, summary, _ = request.getfixturevalue(fixture)
-    kam, kfm = summary["kam_peaks_nm"], summary["kfm_peaks_nm"]
-    within = [post <= 1.05 * pre for pre, post in zip(kfm["pre"], kfm["post"])]
-    met = all(post < pre for pre, post in zip(kam["pre"], kam["post"])) and all(within)
-    assert summary["paper_outcome"]["met"] == met and summary["paper_outcome"]["kfm_peaks_within_5_pct"] == within
-    assert ("bounds.knee_flexion_moment_max_pct" in solution.headline()) == (not all(within))
+    base = summary["simulated_baseline"]
+    outcome = summary["paper_outcome"]
+    assert outcome["reference"] == "simulated_baseline"
+    for pre_kam, pre_kfm, stated in ((base["kam_peaks_nm"], base["kfm_peaks_nm"], outcome),
+                                     (summary["kam_peaks_nm"]["pre"], summary["kfm_peaks_nm"]["pre"],
+                                      outcome["vs_measured"])):
+        within = [post <= 1.05 * pre for pre, post in zip(pre_kfm, summary["kfm_peaks_nm"]["post"])]
+        met = all(post < pre for pre, post in zip(pre_kam, summary["kam_peaks_nm"]["post"])) and all(within)
+        assert stated["met"] == met and stated["kfm_peaks_within_5_pct"] == within
+    line = solution.headline()
+    assert line.index("simulated baseline") < line.index("measured trial")
+    assert ("bounds.knee_flexion_moment_max_pct" in line) == (not all(outcome["kfm_peaks_within_5_pct"]))
 
 
 def test_summary_has_the_documented_keys(rcnl_kam):

@@ -252,13 +252,33 @@ def headline(results, stats: dict) -> str:
                  f"(change {mean('lever_arm.change.frontal_abs_m', 'cm')} cm)</li>")
     items.append(f"<li>Step width: {mean('step.pre.step_width_m', 'cm')} → {mean('step.post.step_width_m', 'cm')} cm "
                  f"(change {mean('step.change.step_width_m', 'cm')} cm)</li>")
-    outcomes = [_get(r.summary, "paper_outcome.met") for r in results]
-    if all(o is not None for o in outcomes):
-        items.append(f"<li>Paper 004's outcome (both KAM peaks lower, neither KFM peak more than 5 % higher): "
-                     f"{sum(outcomes)} of {len(results)} trial(s) (summary.json paper_outcome)</li>")
+    simulated = all(_get(r.summary, "simulated_baseline.kam_peaks_nm") for r in results)
+    if simulated:
+        for m, name in (("kam", "KAM"), ("kfm", "KFM")):
+            base = [float(np.mean([_get(r.summary, f"simulated_baseline.{m}_peaks_nm")[i] for r in results]))
+                    for i in range(2)]
+            post = _peak_means(results, f"{m}_peaks_nm")["post"]
+            shown = "; ".join(f"{k} peak {number(base[i], f'simulated_baseline.{m}_peaks_nm.{i}', 'N·m', stat='mean')}"
+                              f" → {number(post[i], f'{m}_peaks_nm.post.{i}', 'N·m', stat='mean')} N·m"
+                              for i, k in enumerate(("first", "second")))
+            items.insert(0, f"<li class='versus-simulated'>{name} against the simulated baseline (same model, contact "
+                            f"and mesh, knee penalties off): {shown}</li>")
+    criteria = "both KAM peaks lower, neither KFM peak more than 5 % higher"
+    measured = [_get(r.summary, "paper_outcome.vs_measured.met") if _get(r.summary, "paper_outcome.vs_measured")
+                else _get(r.summary, "paper_outcome.met") for r in results]
+    against = [([_get(r.summary, "paper_outcome.met") for r in results], "the simulated baseline", "paper_outcome")]
+    against = (against if simulated else []) + [(measured, "the measured trial", "paper_outcome.vs_measured"
+                                                 if simulated else "paper_outcome")]
+    for outcomes, label, key in against:
+        if all(o is not None for o in outcomes):
+            items.append(f"<li class='outcome'>Paper 004's outcome ({criteria}) against {label}: {sum(outcomes)} of "
+                         f"{len(results)} trial(s) (summary.json {key})</li>")
     trials = len({trial_key(r) for r in results})
+    reference = ("; the design is set against the simulated baseline first, the measured trial beside it"
+                 if simulated else "")
     return (f"<p>Means over {trials} trial(s); pre = the trial's inverse dynamics over the window (summary.json, "
-            f"the same for every scheme), post = the simulation.</p><ul class='headline'>{''.join(items)}</ul>")
+            f"the same for every scheme), post = the simulation{reference}.</p><ul class='headline'>"
+            f"{''.join(items)}</ul>")
 
 
 def critical_section(results, consistent: list) -> str:
