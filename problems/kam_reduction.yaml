@@ -1,0 +1,112 @@
+# The recommended KAM-reduction problem (issue 18): paper 004's formulation (problems/gupta2022_kam_reduction.yaml,
+# ../shared/docs/method.md §2) plus the settings that the measurements on the shared trials justify, each commented
+# with its evidence (docs/validation.md, "The recommended problem"). Every reported change is against the simulated
+# baseline — the same model, contact, window, mesh and scheme without the knee penalties, which every solve also
+# solves — with the measured trial beside it. Schema: docs/problem-files.md.
+#
+# The participant is the RCNL knee-OA patient of ../shared/data/rcnl_knee_oa; point it at another one with --set
+# (as the Gupta file's header shows) or with a study file (docs/studies.md).
+
+name: kam_reduction
+
+model:
+  path: ../../shared/data/rcnl_knee_oa/models/Full_Body_Walking_Model-Post_JMP.osim
+  add_knee_dofs: true        # paper 004: three knee coordinates (flexion, adduction, rotation) per leg
+  contact: falisse2019
+
+participant:
+  mass_kg: 72.8
+  height_m: 1.70
+  affected_side: right
+
+trial:
+  ik: ../../shared/data/rcnl_knee_oa/experimental/Trial12_Gait_IK_results_filtered.mot
+  grf: ../../shared/data/rcnl_knee_oa/experimental/Trial12_Gait_forces_filtered.mot
+  mapping: "2=right,1=left"
+  # Not in paper 004 (choice): a zero-lag low-pass of the IK before tracking. This IK has been filtered by its
+  # provider already (its file name says so); a second pass at 6 Hz smoothed away part of heel strike and push-off
+  # (docs/validation.md), 10 Hz keeps them and still damps the noise of less clean data (the OpenCap trials).
+  filter: {cutoff_hz: 10, order: 4}
+  event_threshold_n: 20      # method.md §1 (choice): heel strike / toe-off at 20 N vertical GRF
+  # RCNL walked on a treadmill, belts tied at 1.2 m/s (../shared/data/README.md): the floor under the feet moves
+  # backward (−X, ground frame) at that speed. `auto` estimates it from the ankle's motion in mid-stance
+  # (−1.17 m/s, with a 2 cm/s sideways drift that no belt has).
+  belt_velocity_m_s: [-1.2, 0, 0]
+
+# Not in paper 004 (choice): its §4 names "the same foot contact model, scaled to each participant, rather than
+# optimizing the parameters of the foot contact model to each participant" as a limitation. Before the solve,
+# each sphere is moved (body frame, at most 3 cm along/across the foot and 4 cm normal to the sole) so that the
+# contact force under this trial's IK matches the force plates (docs/contact-calibration.md). On RCNL it halves
+# the tracking cost; `--set contact_calibration.enabled=false` gives paper 004's scaled spheres.
+contact_calibration:
+  enabled: true
+
+# Paper 004 §2.1/§2.3: t_i = 50 ms before heel strike, t_f = 40 ms after toe-off of the affected leg.
+window:
+  stance: 0
+  before_s: 0.050
+  after_s: 0.040
+
+# Paper 004 §2.3: "one mesh point every 10 ms".
+mesh:
+  interval_s: 0.010
+
+# Paper 004 does not name the scheme. Trapezoidal: on the shared trials Hermite–Simpson gives the same outcome
+# (12 / 12 against 11 / 12 with the KFM bound) at 3–4× the solve time (docs/validation.md, docs/benchmarks.md).
+transcription: trapezoidal
+
+goals:
+  # Paper 004 Eq. 1: w·(q_exp − q)² + (w/5)·(q̇_exp − q̇)², SI units (rad, m).
+  tracking:
+    - name: pelvis                       # 6 pelvis coordinates, w_p = 1000
+      coordinates: [pelvis]
+      weight: 1000
+      velocity_factor: 0.2
+    - name: trunk_and_unaffected_leg     # 3 lumbar + 8 non-affected leg coordinates, w_t = 500
+      coordinates: [trunk, "leg_{unaffected}"]
+      weight: 500
+      velocity_factor: 0.2
+    - name: affected_leg                 # 8 affected leg coordinates, w_OA = 100
+      coordinates: ["leg_{affected}"]
+      weight: 100
+      velocity_factor: 0.2
+  # Paper 004 Eq. 1: w_e·e² for all 19 actuators, w_e = 10; affected knee flexion × f_fe = (100 N·m / peak KFM in
+  # N·m)², peak KFM of the experimental trial. Not paper 004's f_add = 100: 300 (evidence: a study of the knee
+  # factor 100 / 300 / 1000 on the 12 shared trials, docs/validation.md "The recommended problem"). Against the
+  # simulated baseline, the median KAM reductions (first / second peak) were 46.6 / 40.9 % at 100, 70.5 / 64.9 %
+  # at 300 (every trial ≥ 62.7 / 50.0 %) and 88.2 / 83.8 % at 1000, with the median joint-angle RMS change 0.81°,
+  # 0.98°, 1.13°; at 1000 the knee adduction added by add_knee_dofs (a coordinate the IK does not have) is the only
+  # consistent critical coordinate of OpenCap subject 4, at 300 hip adduction and ankle angle are critical too.
+  effort:
+    weight: 10
+    factors:
+      "knee_adduction_{affected}": 300
+      "knee_angle_{affected}": kfm_rule
+
+bounds:
+  # Paper 004 §2.3: affected knee adduction "within 10° of its values from inverse kinematics".
+  relative_to_data:
+    "knee_adduction_{affected}": {lower_deg: -10, upper_deg: 10}
+  # method.md §2: "the other coordinates within sensible ranges around the data" (choice: ±30°, ±0.2 m).
+  around_data_default: {rotations_deg: 30, translations_m: 0.2}
+  # Not in paper 004 (evidence: docs/validation.md): paper 004's penalties alone raise the second KFM peak on 11 of
+  # the 12 shared trials, by 21–147 %; the f_fe rule does not hold it. The affected knee's flexion moment is bounded
+  # to 105 % of the simulated baseline's peak in each half of the stance (the baseline is solved first), so that
+  # neither KFM peak of the design rises more than 5 % above the reference its changes are reported against.
+  knee_flexion_moment_max_pct: 105
+  knee_flexion_moment_reference: simulated_baseline
+
+# Not paper 004's guess (states from the data, excitations from ID): the design starts from the simulated
+# baseline's solution, which is solved first anyway (from the data, excitations = ID torque / optimal force, knee
+# adduction zero). On OpenCap subject 4 walking1 (left, factor 300) the design then took 8 iterations / 3.9 s
+# instead of 27 / 19.9 s, and ended at a lower objective (4.133 against 4.235; docs/validation.md).
+initial_guess:
+  states: simulated_baseline
+  excitations: inverse_dynamics
+  zero_excitations: ["knee_adduction_{affected}"]
+
+# Not given by paper 004 (choice).
+solver:
+  tolerance: 1.0e-4
+  constraint_tolerance: 1.0e-4
+  max_iterations: 3000
