@@ -166,13 +166,13 @@ def _cached(job: Job, out: Path) -> dict | None:
     return {**json.loads(path.read_text()), "cached": True}
 
 
-def _chains(jobs, warm_start: bool) -> list[list[Job]]:
-    """Jobs grouped into chains (in study order); without warm starts every job is a chain of its own."""
-    if not warm_start:
-        return [[j] for j in jobs]
+def _chains(jobs, warm_start: bool) -> list[list[tuple[int, Job]]]:
+    """(index, job) of the jobs without an error, grouped into chains in study order; without warm starts every
+    job is a chain of its own."""
     chains: dict = {}
-    for job in jobs:
-        chains.setdefault(job.chain, []).append(job)
+    for i, job in enumerate(jobs):
+        if job.error is None:
+            chains.setdefault(job.chain if warm_start else i, []).append((i, job))
     return list(chains.values())
 
 
@@ -216,8 +216,7 @@ def run_study(study: Study, output_dir, workers: int | None = None, scheduler: s
     for i, job in enumerate(study.jobs):
         if job.error is not None:
             records[i] = _error_record(job, study)
-    chains = [[(i, j) for i, j in enumerate(study.jobs) if j.error is None and j in chain]
-              for chain in _chains([j for j in study.jobs if j.error is None], study.warm_start)]
+    chains = _chains(study.jobs, study.warm_start)
     bar = Progress(len(study.jobs), live=sys.stderr.isatty() if progress is None else progress)
     for record in records.values():
         bar.finished(record)
