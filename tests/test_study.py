@@ -19,6 +19,7 @@ import yaml
 from collocate.cli import main
 from collocate.errors import ProblemError
 from collocate.formulations import collocation
+from collocate.formulations.solution import load_guess
 from collocate.problem.file import load_problem
 from collocate.study import load_study, run_study
 from collocate.study.progress import Progress
@@ -151,7 +152,7 @@ def test_warm_start_from_a_solution_and_reused_baseline(tmp_path, shared_data):
     reports what the solved one did."""
     problem = load_problem(GUPTA, QUICK)
     first = collocation.build(problem).solve(tmp_path / "a", verbose=False)
-    guess = collocation.load_guess(tmp_path / "a" / "solution.npz")
+    guess = load_guess(tmp_path / "a" / "solution.npz")
     again = collocation.build(problem).solve(tmp_path / "b", verbose=False, initial_guess=guess,
                                              simulated_baseline=tmp_path / "a" / "simulated_baseline.npz")
     assert first.success and again.success and first.iterations > 5

@@ -117,7 +117,7 @@ class CollocationProblem:
         ``profile``: print where the time went (always in ``Solution.profile``). ``simulated_baseline``: also
         solve the same OCP without the design's knee penalties (:meth:`solve_simulated_baseline`), so that every
         change is reported against the same model, contact and mesh as well as against the measured trial.
-        ``initial_guess``: start from another solution on the same collocation points (:func:`load_guess` of its
+        ``initial_guess``: start from another solution on the same collocation points (:func:`solution.load_guess` of its
         ``solution.npz``; e.g. a neighbouring variant of a study) instead of the IK; ignored, with a warning
         in :attr:`warnings`, when its points differ. The simulated baseline keeps the default guess;
         ``simulated_baseline`` may name the ``simulated_baseline.npz`` of an earlier solve with the same baseline
@@ -390,8 +390,3 @@ def _guess_vector(tr: Transcription, values: dict) -> np.ndarray:
     shape = (tr.times.size, -1)
     return np.clip(x0, tr.lbx.reshape(shape), tr.ubx.reshape(shape)).ravel()
 
-
-def load_guess(path: str | os.PathLike) -> dict:
-    """An initial guess from a solve's ``solution.npz`` (times s; q, u, a, e at the collocation points, SI)."""
-    with np.load(path) as data:
-        return {k: data[k] for k in ("times", "q", "u", "a", "e")}

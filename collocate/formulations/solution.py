@@ -6,7 +6,7 @@ Outputs of ``collocate solve`` (all OpenSim formats, ground frame, SI units):
 model's ground reactions per foot: force N, CoP m, free moment N·m), ``knee_moments.sto`` (external KAM/KFM of the
 affected leg, pre = inverse dynamics of the trial, post = simulation, sim_pre = the simulated baseline),
 ``summary.json``, ``ipopt.log`` and ``solution.npz`` (times s and q, q̇, q̈, e at every collocation point, SI: the
-initial guess of a warm-started solve, :func:`collocate.formulations.collocation.load_guess`; :func:`save_points`),
+initial guess of a warm-started solve, :func:`load_guess`; :func:`save_points`),
 with ``simulated_baseline.npz`` likewise for the simulated baseline (reused by a study's variants).
 """
 
@@ -266,11 +266,17 @@ def save_points(solution: Solution, path: Path) -> None:
              meta=np.array(json.dumps(meta)))
 
 
+def load_guess(path) -> dict:
+    """An initial guess from a solve's ``solution.npz`` (times s; q, u, a, e at the collocation points, SI)."""
+    with np.load(path) as data:
+        return {k: data[k] for k in ("times", "q", "u", "a", "e")}
+
+
 def load_points(setup, path: Path) -> Solution:
     """The :class:`Solution` saved by :func:`save_points`, on ``setup`` (a ``CollocationProblem`` with the same
     collocation points; a :class:`CollocateError` when they differ)."""
+    arrays = load_guess(path)
     with np.load(path) as data:
-        arrays = {k: data[k] for k in ("times", "q", "u", "a", "e")}
         meta = json.loads(str(data["meta"]))
     points = setup.transcription.times
     if arrays["times"].shape != points.shape or not np.allclose(arrays["times"], points, atol=1e-9):

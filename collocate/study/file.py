@@ -111,7 +111,7 @@ def _absolute_sets(base: str, sets) -> list[str]:
 def _problem_trial(path: str) -> dict:
     """The ``trial`` section of a problem file as written (for the filter and event threshold a trial keeps)."""
     data, _ = read_yaml(path, "problem file")
-    return data.get("trial") or {} if isinstance(data, dict) else {}
+    return (data.get("trial") or {}) if isinstance(data, dict) else {}
 
 
 def _trial_overrides(base: str, participant: dict, trial: dict, problem_trial: dict) -> list[str]:

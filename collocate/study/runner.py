@@ -31,6 +31,7 @@ from pathlib import Path
 
 from ..errors import CollocateError, display_path
 from ..formulations import collocation
+from ..formulations.solution import load_guess
 from ..problem.file import load_problem
 from .file import Job, Study
 from .progress import Progress
@@ -60,7 +61,7 @@ def run_job(spec: dict) -> dict:
             warnings.simplefilter("ignore")  # they are in summary.json["warnings"]
             problem = load_problem(spec["problem_path"], spec["overrides"])
             built = collocation.build(problem, threads=spec["threads"])
-            guess = collocation.load_guess(spec["initial_guess"]) if spec["initial_guess"] else None
+            guess = load_guess(spec["initial_guess"]) if spec["initial_guess"] else None
             solution = built.solve(partial, verbose=False, progress=False, initial_guess=guess,
                                    simulated_baseline=spec["simulated_baseline"])
         summary = json.loads((partial / "summary.json").read_text())
@@ -179,8 +180,8 @@ def _chains(jobs, warm_start: bool) -> list[list[tuple[int, Job]]]:
 class _Chain:
     """Walks one chain: the next job to submit, with its warm start and reusable baseline."""
 
-    def __init__(self, jobs, out: Path, study: Study):
-        self.jobs, self.out, self.study, self.index = jobs, out, study, 0
+    def __init__(self, out: Path, study: Study):
+        self.out, self.study, self.index = out, study, 0
         self.last_success: Job | None = None
         self.baselines: dict = {}  # baseline key → simulated_baseline.npz of a finished job
 
@@ -220,7 +221,7 @@ def run_study(study: Study, output_dir, workers: int | None = None, scheduler: s
     bar = Progress(len(study.jobs), live=sys.stderr.isatty() if progress is None else progress)
     for record in records.values():
         bar.finished(record)
-    walkers = [(_Chain([j for _, j in c], out, study), c) for c in chains]
+    walkers = [(_Chain(out, study), c) for c in chains]
     executor = None
     running: dict = {}
     saved_environment = {name: os.environ.get(name) for name in SINGLE_THREADED}
