@@ -119,7 +119,8 @@ class CollocationProblem:
         change is reported against the same model, contact and mesh as well as against the measured trial.
         ``initial_guess``: start from another solution on the same collocation points
         (:func:`solution.load_guess` of its ``solution.npz``; e.g. a neighbouring variant of a study) instead of
-        the IK; ignored, with a warning in :attr:`warnings`, when its points differ. The simulated baseline keeps the default guess;
+        the IK; ignored, with a warning in :attr:`warnings`, when its points differ. The simulated baseline keeps
+        the default guess;
         ``simulated_baseline`` may name the ``simulated_baseline.npz`` of an earlier solve with the same baseline
         problem on the same points, which is then reused instead of solved. A knee-flexion-moment ceiling relative
         to the simulated baseline (``bounds.knee_flexion_moment_reference: simulated_baseline``) solves the
