@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import os
 
-from .formulations import collocation
+from . import formulations
 from .problem.description import Problem
 from .problem.file import load_problem
 
@@ -14,11 +14,12 @@ def _problem(problem, overrides) -> Problem:
     return problem if isinstance(problem, Problem) else load_problem(problem, overrides)
 
 
-def build(problem, overrides=(), **options) -> collocation.CollocationProblem:
+def build(problem, overrides=(), **options):
     """``collocate.build``: a :class:`Problem` or a problem file (path, with optional ``--set``-style
-    ``overrides``) resolved against its model and trial and transcribed; print it, then ``.solve(output_dir)``.
-    ``options``: those of :func:`collocate.formulations.collocation.build`."""
-    return collocation.build(_problem(problem, overrides), **options)
+    ``overrides``) resolved against its model and trial by its formulation (``formulations.FORMULATIONS``): a
+    ``CollocationProblem`` (transcribed) or an ``InverseProblem``; print it, then ``.solve(output_dir)``.
+    ``options``: those of the formulation's ``build`` (:func:`collocate.formulations.collocation.build`)."""
+    return formulations.build(_problem(problem, overrides), **options)
 
 
 def solve(problem, output_dir: str | os.PathLike | None = None, overrides=(), *, verbose: bool = True,
@@ -28,6 +29,6 @@ def solve(problem, output_dir: str | os.PathLike | None = None, overrides=(), *,
     earlier outputs, unless ``overwrite``). ``verbose``: print the built problem and the result line;
     ``ipopt_output``: Ipopt's own log on the terminal. Returns the
     :class:`~collocate.formulations.solution.Solution`."""
-    built = collocation.build(_problem(problem, overrides), verbose=verbose, **options)
+    built = build(problem, overrides, verbose=verbose, **options)
     return built.solve(output_dir, verbose=verbose, ipopt_output=ipopt_output, overwrite=overwrite,
                        warm_start=warm_start, profile=profile, simulated_baseline=simulated_baseline)

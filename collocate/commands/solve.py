@@ -5,7 +5,8 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from ..formulations.collocation import DEFAULT_THREADS, build
+from ..api import build
+from ..formulations.collocation import DEFAULT_THREADS
 from ..formulations.solution import check_output_folder
 from ..problem.file import load_problem
 

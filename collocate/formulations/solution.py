@@ -298,24 +298,14 @@ def check_output_folder(out: Path, overwrite: bool = False) -> None:
 def write_outputs(solution: Solution, out: Path) -> None:
     """Write every output file of a solve into ``out`` (see the module docstring)."""
     model = solution.model
-    names = list(model.coordinate_names)
-    write_storage(out / "states.sto", _table(solution.times, names + [f"{c}_speed" for c in names],
-                                             [solution.q, solution.u]), name="states")
+    write_states(out / "states.sto", model, solution.times, solution.q, solution.u)
     write_storage(out / "controls.sto", _table(solution.times, [a.name for a in model.actuators], [solution.e]),
                   name="controls")
     save_points(solution, out / "solution.npz")
     if solution.simulated_baseline is not None:
         save_points(solution.simulated_baseline, out / "simulated_baseline.npz")
-    feet = solution.foot_reactions()
-    write_storage(out / "grf.mot", grf_table(solution.times, feet), name="grf")
-    write_external_loads(out / "grf_external_loads.xml", "grf.mot")
-    moments = solution.knee_moments()
-    bwht = solution.setup.problem.mass_kg * GRAVITY * solution.setup.problem.height_m / 100.0
-    labels = list(moments) + [f"{k}_pct_bwht" for k in moments]
-    write_storage(out / "knee_moments.sto",
-                  _table(solution.times, labels, [np.column_stack(list(moments.values())),
-                                                  np.column_stack(list(moments.values())) / bwht]),
-                  name="knee_moments")
+    write_grf(out, solution.times, solution.foot_reactions())
+    write_knee_moments(out / "knee_moments.sto", solution.times, solution.knee_moments(), solution.setup.problem)
     summary = summary_dict(solution, out / "ipopt.log")
     summary["consistency"] = consistency_check(solution)
     summary["analysis"] = write_reproduction(solution, out)
@@ -328,12 +318,48 @@ def write_outputs(solution: Solution, out: Path) -> None:
             "objective": base.objective, "objective_terms": base.terms, "solve_seconds": base.solve_seconds,
             "kam_peaks_nm": base_peaks["kam_peaks_nm"]["post"], "kfm_peaks_nm": base_peaks["kfm_peaks_nm"]["post"],
             "tracking_quality": base.tracking_quality(),
-            "analysis": _analysis_or_error(solution.model, base.motion(), solution.motion(), solution.setup.problem,
+            "analysis": analysis_or_error(solution.model, base.motion(), solution.motion(), solution.setup.problem,
                                            {m: base_peaks[f"{m}_peaks_nm"]["post"] for m in ("kam", "kfm")})}
         versus = {f"{m}_peaks_nm": {"pre": base_peaks[f"{m}_peaks_nm"]["post"],
                                     "post": summary[f"{m}_peaks_nm"]["post"]} for m in ("kam", "kfm")}
         summary["outcome"]["vs_simulated"] = outcome(versus, summary["simulated_baseline"]["analysis"])
     (out / "summary.json").write_text(json.dumps(summary, indent=2, default=float))
+
+
+def write_states(path: Path, model, times, q, qdot, name: str = "states") -> None:
+    """``states.sto``: q (rad / m) and q̇ (per s) of every coordinate, columns ``<c>`` and ``<c>_speed``."""
+    names = list(model.coordinate_names)
+    write_storage(path, _table(times, names + [f"{c}_speed" for c in names], [q, qdot]), name=name)
+
+
+def write_grf(out: Path, times, feet: dict, name: str = "grf") -> None:
+    """``<name>.mot`` (per foot: force N, CoP m, free moment N·m; ground frame) and ``<name>_external_loads.xml``."""
+    write_storage(out / f"{name}.mot", grf_table(times, feet), name=name)
+    write_external_loads(out / f"{name}_external_loads.xml", f"{name}.mot")
+
+
+def write_knee_moments(path: Path, times, moments: dict, problem) -> None:
+    """``knee_moments.sto``: every curve of ``moments`` (N·m) and, as ``<curve>_pct_bwht``, in % BW·Ht."""
+    bwht = problem.mass_kg * GRAVITY * problem.height_m / 100.0
+    values = np.column_stack(list(moments.values()))
+    write_storage(path, _table(times, list(moments) + [f"{k}_pct_bwht" for k in moments], [values, values / bwht]),
+                  name="knee_moments")
+
+
+def write_trial(out: Path, model, pre) -> None:
+    """The trial over the solution's times (``pre``, a Motion): ``trial_states.sto`` and ``trial_grf.mot``."""
+    write_states(out / "trial_states.sto", model, pre.time, pre.q, pre.qdot, name="trial_states")
+    write_storage(out / "trial_grf.mot", grf_table(pre.time, {f: (r.force, r.cop, r.free_moment)
+                                                              for f, r in pre.feet.items()}), name="trial_grf")
+
+
+def write_model_and_problem(out: Path, model, problem) -> None:
+    """``model.xml`` (the MJCF solved) and ``problem.json`` (:func:`~collocate.problem.problem_to_dict`)."""
+    if model.xml is not None:
+        (out / "model.xml").write_text(model.xml)
+    else:
+        shutil.copyfile(model.source, out / "model.xml")
+    (out / "problem.json").write_text(json.dumps(problem_to_dict(problem), indent=2))
 
 
 def write_reproduction(solution: Solution, out: Path) -> dict:
@@ -342,24 +368,16 @@ def write_reproduction(solution: Solution, out: Path) -> dict:
     times (``trial_states.sto``, ``trial_grf.mot``); return :func:`collocate.analysis.summaries.summarize` of the trial
     (pre) vs the solution (post), or ``{"error": ...}`` when the window lacks a gait event it needs."""
     model, problem = solution.model, solution.setup.problem
-    if model.xml is not None:
-        (out / "model.xml").write_text(model.xml)
-    else:
-        shutil.copyfile(model.source, out / "model.xml")
-    (out / "problem.json").write_text(json.dumps(problem_to_dict(problem), indent=2))
+    write_model_and_problem(out, model, problem)
     pre = trial_motion(model, solution.setup.trial, solution.times, problem.filter, problem.affected_side,
                        belt_velocity=solution.floor_velocity)
-    names = list(model.coordinate_names)
-    write_storage(out / "trial_states.sto", _table(pre.time, names + [f"{c}_speed" for c in names],
-                                                   [pre.q, pre.qdot]), name="trial_states")
-    write_storage(out / "trial_grf.mot", grf_table(pre.time, {f: (r.force, r.cop, r.free_moment)
-                                                              for f, r in pre.feet.items()}), name="trial_grf")
+    write_trial(out, model, pre)
     peaks = solution.peak_summary()
-    return _analysis_or_error(model, pre, solution.motion(), problem,
+    return analysis_or_error(model, pre, solution.motion(), problem,
                               {m: peaks[f"{m}_peaks_nm"]["pre"] for m in ("kam", "kfm")})
 
 
-def _analysis_or_error(model, pre, post, problem, pre_peaks_nm: dict | None = None) -> dict:
+def analysis_or_error(model, pre, post, problem, pre_peaks_nm: dict | None = None) -> dict:
     """:func:`_analysis`, or ``{"error": ...}`` when a motion lacks a gait event it needs."""
     try:
         return _analysis(model, pre, post, problem, pre_peaks_nm)
@@ -428,8 +446,7 @@ def summary_dict(solution: Solution, log: Path | None = None) -> dict:
         "peak_memory_mb": solution.peak_memory_mb,
         "profile": solution.profile,
         "violated_constraints": solution.violated,
-        "versions": {"collocate": __version__, "casadi": ca.__version__, "ipopt": _ipopt_version(log),
-                     "mujoco": mujoco.__version__, "python": platform.python_version()},
+        "versions": versions(log),
         "problem_hash": problem_hash(solution.setup.problem),
     }
 
@@ -442,6 +459,12 @@ def _kfm_ceiling(solution: Solution) -> dict | None:
         return None
     return {"max_pct": ceiling.max_pct, "reference": ceiling.reference,
             "reference_peaks_nm": [float(p) for p in solution.setup.ocp.bound_context.kfm_peaks_nm]}
+
+
+def versions(log: Path | None = None) -> dict:
+    """Versions of collocate, CasADi, Ipopt (from its log when given), MuJoCo and Python."""
+    return {"collocate": __version__, "casadi": ca.__version__, "ipopt": _ipopt_version(log),
+            "mujoco": mujoco.__version__, "python": platform.python_version()}
 
 
 def _ipopt_version(log: Path | None) -> str:

@@ -17,6 +17,7 @@ from .bounds import CoordinateBound, KneeFlexionMomentCeiling, PathBound
 from ..conventions import other_side
 from ..data.processing import FilterSpec
 from .goals import Effort, Goal
+from .inverse import InverseSettings
 
 
 @dataclass(frozen=True)
@@ -48,6 +49,8 @@ class Problem:
     window: Window = Window()
     mesh_interval_s: float = 0.01
     transcription: str = "trapezoidal"
+    formulation: str = "collocation"  # "collocation" (paper 004) | "inverse" (papers 002, 001, 003)
+    inverse: InverseSettings = InverseSettings()  # the inverse formulation's settings
     goals: tuple[Goal, ...] = ()  # the cost terms (collocate.problem.goals), summed in this order
     # contact_calibration: fit the spheres' body-frame positions to the trial (not in paper 004; see
     # collocate.model.contact_calibration); largest moves (m) along/across the foot and normal to the sole

@@ -28,6 +28,7 @@ from ..data import load_trial, parse_mapping
 from ..data.processing import FilterSpec
 from ..errors import DataError, ProblemError, display_path
 from .goals import goals_from_spec
+from .inverse import InverseSettings
 from ..model.model import Model, load_model
 from ..osim.importer import import_osim
 from .description import Problem, Window
@@ -425,6 +426,7 @@ class _Builder:
             belt_velocity=_belt(trial.get("belt_velocity_m_s")),
             window=self.window(raw.get("window", {}), data["window"]),
             mesh_interval_s=float(data["mesh"]["interval_s"]), transcription=data["transcription"],
+            formulation=data["formulation"], inverse=InverseSettings.from_spec(data["inverse"]),
             goals=goals_from_spec(data["goals"], self),
             calibrate_contact=bool(data["contact_calibration"]["enabled"]),
             calibration_max_offset_m=(float(data["contact_calibration"]["max_horizontal_offset_m"]),

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 from ..data.processing import DEFAULT_CUTOFF_HZ, DEFAULT_ORDER
 from .goals import goals_schema
+from .inverse import inverse_schema
 
 PLACEHOLDERS = ("{affected}", "{unaffected}")
 
@@ -107,8 +108,13 @@ SCHEMA: dict = {
             "interval_s": _num("mesh interval in s; not finer than the IK sampling interval", exclusiveMinimum=0,
                                default=0.01),
         }, default={}),
+        "formulation": {"enum": ["collocation", "inverse"], "default": "collocation",
+                        "description": "collocation: paper 004's direct collocation with the contact model; inverse: "
+                                       "the inverse-dynamics optimization of papers 002, 001 and 003 (section "
+                                       "inverse)"},
         "transcription": {"enum": ["trapezoidal", "hermite-simpson"], "default": "trapezoidal",
                           "description": "collocation scheme"},
+        "inverse": inverse_schema(),
         "goals": goals_schema(),
         "contact_calibration": _obj("participant-specific contact: before the solve, move each contact sphere "
                                     "(body frame) so that the contact model's vertical force under the trial's IK "

@@ -30,7 +30,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from ..errors import CollocateError, display_path
-from ..formulations import collocation
+from .. import formulations
 from ..formulations.solution import load_guess
 from ..problem.file import load_problem
 from .file import Job, Study
@@ -60,7 +60,7 @@ def run_job(spec: dict) -> dict:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")  # they are in summary.json["warnings"]
             problem = load_problem(spec["problem_path"], spec["overrides"])
-            built = collocation.build(problem, threads=spec["threads"])
+            built = formulations.build(problem, threads=spec["threads"], verbose=False)
             guess = load_guess(spec["initial_guess"]) if spec["initial_guess"] else None
             solution = built.solve(partial, verbose=False, progress=False, initial_guess=guess,
                                    simulated_baseline=spec["simulated_baseline"])
