@@ -255,7 +255,7 @@ def build(problem: Problem, *, parallel: str = "thread", threads: int = DEFAULT_
     notes += transient_warnings(problem, trial, start, end)
     intervals = max(1, int(round((end - start) / problem.mesh_interval_s)))
     grid = np.linspace(start, end, REFERENCE_GRID_FACTOR * intervals + 1)
-    floor_velocity = _floor_velocity(problem, model, trial, grid)
+    floor_velocity = walking_surface_velocity(problem, model, trial, grid)
     calibration = None
     if problem.calibrate_contact:
         times = np.linspace(start, end, 2 * intervals + 1)  # half the mesh interval
@@ -312,7 +312,7 @@ BELT_MISMATCH_M_S = 0.25
 BELT_MISMATCH_FRACTION = 0.25
 
 
-def _floor_velocity(problem: Problem, model: Model, trial, times) -> np.ndarray:
+def walking_surface_velocity(problem: Problem, model: Model, trial, times) -> np.ndarray:
     """The walking surface's velocity (m/s, ground frame): given, detected ("auto"), or at rest. A given belt is
     checked against the trial's own estimate (overground: zero, the pelvis progresses; treadmill: the stance
     ankle's velocity): a belt given for an overground trial, or one far from the treadmill's estimate, is a

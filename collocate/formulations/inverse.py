@@ -39,6 +39,7 @@ from ..problem.description import Problem, problem_hash
 from ..problem.file import load_problem_model, load_problem_trial, problem_error, resolve
 from ..problem.inverse import WEIGHT_KEYS
 from ..reference import trial_kinematics, trial_knee_moments, trial_reactions
+from .collocation import walking_surface_velocity
 from .fourier import PolynomialFourier
 from .least_squares import levenberg_marquardt
 from .solution import (analysis_or_error, check_output_folder, outcome, paper_outcome, versions,
@@ -92,6 +93,7 @@ class InverseProblem:
     nominal: dict  # per-frame nominal quantities (parameters of the residual function)
     fit_rms: dict
     stance: tuple[float, float]  # the affected stance in the cycle (s)
+    floor_velocity: np.ndarray  # (3,) m/s ground frame: the walking surface (a treadmill belt), checked on the trial
     frame_function: ca.Function  # (x, p) -> (r, dr/dx) per frame
     frame_quantities: ca.Function  # (x, p) -> (tau, foot positions, foot rotations, trunk rotation, CoP in foot)
     rows: dict  # cost term -> slice of a frame's residual rows
@@ -373,7 +375,9 @@ def build(problem: Problem, verbose: bool = True, compile_kernels: bool = False,
     if compile_kernels:
         frame_function = compiled(frame_function)
     built = InverseProblem(problem, model, trial, start, end, times, basis, curves, coefficients, loaded, cop_height,
-                           {}, {}, _stance_in_cycle(problem, trial, start, end), frame_function, frame_quantities,
+                           {}, {}, _stance_in_cycle(problem, trial, start, end),
+                           walking_surface_velocity(problem, model, trial, _with_lead_in(trial, start, end)),
+                           frame_function, frame_quantities,
                            rows, threads=threads or THREADS)
     built.fit_rms = _fit_rms(built, q, data, mask)
     built.nominal = _nominal(built)
@@ -393,6 +397,12 @@ def _prescribed(problem: Problem, names) -> set:
                                 f"model ({', '.join(names)})")
         out.update(hits)
     return out
+
+
+def _with_lead_in(trial, start: float, end: float, lead_s: float = 0.1) -> np.ndarray:
+    """Times (s) over the cycle with up to ``lead_s`` before its heel strike, so that it holds the complete
+    affected stance the belt estimate needs."""
+    return np.linspace(max(trial.span[0], start - lead_s), end, 201)
 
 
 def _stance_in_cycle(problem: Problem, trial, start: float, end: float) -> tuple[float, float]:
@@ -554,7 +564,7 @@ class InverseSolution:
 
     def motion(self) -> mechanics.Motion:
         return mechanics.Motion(self.times, self.model.coordinate_names, self.q, self.reactions,
-                                self.problem.affected_side, self.u, self.a)
+                                self.problem.affected_side, self.u, self.a, self.setup.floor_velocity)
 
     def nominal(self) -> InverseSolution:
         """The nominal fit as a solution (the inverse formulation's own baseline)."""
@@ -692,5 +702,5 @@ def _trial_motion(setup: InverseProblem) -> mechanics.Motion:
     p = setup.problem
     q, qd, qdd = trial_kinematics(setup.trial, setup.model, setup.times, p.filter)
     return mechanics.Motion(setup.times, setup.model.coordinate_names, q, trial_reactions(setup.trial, setup.times),
-                            p.affected_side, qd, qdd)
+                            p.affected_side, qd, qdd, setup.floor_velocity)
 
