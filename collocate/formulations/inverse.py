@@ -53,6 +53,10 @@ CONTROL = ("hip_flexion_{s}", "hip_adduction_{s}", "hip_rotation_{s}", "knee_ang
 #: per foot: the varied ground-reaction curves (force N; CoP x, z m; free moment about the vertical N·m)
 REACTION_CURVES = ("force_x", "force_y", "force_z", "cop_x", "cop_z", "free_moment_y")
 MM, DEG = 1000.0, 180.0 / math.pi
+#: the outputs of the per-frame quantities function
+QUANTITIES = ("tau", "foot_position", "foot_rotation", "trunk_rotation", "cop_in_foot")
+SWING_WEIGHT = 0.01  # of the unloaded feet's reaction curves' change (N, mm, N·m)
+SWING_FIT_WEIGHT = 0.02  # of the unloaded frames in the fit of the reaction curves
 THREADS = max(1, min(4, os.cpu_count() or 1))  # threads over the frames
 
 
@@ -131,13 +135,16 @@ class InverseProblem:
         return np.hstack([b[0] @ full[:n].T, b[1] @ full[:n].T, b[2] @ full[:n].T, b[0] @ full[n:].T])
 
     def parameters(self, weights: dict | None = None) -> np.ndarray:
-        """(frames, np): per frame the nominal quantities, the loaded flags, the CoP heights and √weights."""
+        """(frames, np): per frame the loaded flags, the CoP heights, the nominal reaction curves, √weights and the
+        nominal quantities."""
         w = {**self.problem.inverse.weights, **(weights or {})}
         root = np.sqrt([w[k] for k in WEIGHT_KEYS])
         frames = self.times.size
-        return np.hstack([self.nominal["tau"], self.nominal["foot_position"], self.nominal["foot_rotation"],
-                          self.nominal["trunk_rotation"], self.nominal["cop_in_foot"], self.loaded,
-                          np.tile(self.cop_height, (frames, 1)), np.tile(root, (frames, 1))])
+        n = len(self.curves.coordinates)
+        nominal_reactions = self.frame_inputs(self.x0)[:, 3 * n:]
+        return np.hstack([self.loaded, np.tile(self.cop_height, (frames, 1)), nominal_reactions,
+                          np.tile(root, (frames, 1)), self.nominal["tau"], self.nominal["foot_position"],
+                          self.nominal["foot_rotation"], self.nominal["trunk_rotation"], self.nominal["cop_in_foot"]])
 
     def residuals(self, c, weights: dict | None = None) -> np.ndarray:
         r, _ = self._evaluate(c, weights, jacobian=False)
@@ -366,10 +373,15 @@ def build(problem: Problem, verbose: bool = True, compile_kernels: bool = False,
     loaded = np.column_stack([reactions[f].force[:, 1] > problem.event_threshold_n for f in feet]).astype(float)
     cop_height = np.array([np.nanmean(reactions[f].cop[reactions[f].force[:, 1] > problem.event_threshold_n, 1])
                            for f in feet])
-    data = np.column_stack([np.column_stack([reactions[f].force, np.nan_to_num(reactions[f].cop[:, [0, 2]]),
-                                             reactions[f].free_moment[:, 1]]) for f in feet])
+    data = np.column_stack([np.column_stack([np.nan_to_num(reactions[f].force) * loaded[:, [j]],
+                                             _bridged(reactions[f].cop[:, [0, 2]], loaded[:, j] > 0),
+                                             np.nan_to_num(reactions[f].free_moment[:, 1]) * loaded[:, j]])
+                            for j, f in enumerate(feet)])
     mask = np.repeat(loaded, len(REACTION_CURVES), axis=1)
-    coefficients = np.vstack([basis.fit(times, q).T, basis.fit(times, data, mask).T])
+    # unloaded frames count SWING_FIT_WEIGHT in the fit (toward zero force, the bridged CoP): they keep the fit
+    # well-conditioned (the loaded frames alone leave near-free coefficient directions) and barely move it
+    fit_weights = mask + SWING_FIT_WEIGHT * (1 - mask)
+    coefficients = np.vstack([basis.fit(times, q).T, basis.fit(times, data, fit_weights).T])
     t1 = time.perf_counter()
     frame_function, frame_quantities, rows = _frame_function(model, problem, feet)
     if compile_kernels:
@@ -385,6 +397,15 @@ def build(problem: Problem, verbose: bool = True, compile_kernels: bool = False,
     if verbose:
         print(built.describe())
     return built
+
+
+def _bridged(cop, loaded) -> np.ndarray:
+    """A foot's CoP (frames × 2, m) with its unloaded frames filled by linear interpolation between the loaded
+    ones: the curve fitted over the whole cycle (the fit on the loaded frames alone is ill-conditioned; the CoP of
+    an unloaded foot has no effect)."""
+    frames, cop = np.arange(len(loaded)), np.asarray(cop, float)
+    known = loaded & np.all(np.isfinite(cop), axis=1)
+    return np.column_stack([np.interp(frames, frames[known], column[known]) for column in cop.T])
 
 
 def _prescribed(problem: Problem, names) -> set:
@@ -448,6 +469,7 @@ def _frame_function(model: Model, problem: Problem, feet) -> tuple[ca.Function, 
     foot_rot_nom, trunk_rot_nom = ca.SX.sym("foot_rot_nom", 9 * nf), ca.SX.sym("trunk_rot_nom", 9)
     cop_nom, loaded = ca.SX.sym("cop_nom", 2 * nf), ca.SX.sym("loaded", nf)
     height, root = ca.SX.sym("cop_height", nf), ca.SX.sym("root_w", len(WEIGHT_KEYS))
+    g_nom = ca.SX.sym("reactions_nom", len(REACTION_CURVES) * nf)
     w = dict(zip(WEIGHT_KEYS, ca.vertsplit(root)))
     wrench = ca.SX.zeros(6, len(model.body_names))
     origins, rotations, _ = model.kinematics_function(q)
@@ -483,6 +505,10 @@ def _frame_function(model: Model, problem: Problem, feet) -> tuple[ca.Function, 
         "trunk_orientation": w["trunk_orientation"] * DEG * _rotation_change(trunk, rot(trunk_rot_nom)),
         "pelvis_residual_forces": w["pelvis_residual_forces"] * (tau[pelvis_f] - tau_nom[pelvis_f]),
         "pelvis_residual_torques": w["pelvis_residual_torques"] * (tau[pelvis_m] - tau_nom[pelvis_m]),
+        # not a paper term: an unloaded foot's reaction curves have no effect on that frame; this keeps them at
+        # their nominal there so that no coefficient direction is free (N, mm, N·m; negligible weight)
+        "swing_reactions": SWING_WEIGHT * ca.vertcat(*[(1 - loaded[j]) * (g[6 * j:6 * j + 6] - g_nom[6 * j:6 * j + 6])
+                                                       * ca.DM([1, 1, 1, MM, MM, 1]) for j in range(nf)]),
     }
     rows, at = {}, 0
     for key, expression in terms.items():
@@ -491,7 +517,7 @@ def _frame_function(model: Model, problem: Problem, feet) -> tuple[ca.Function, 
     rows["total"] = at
     r = ca.vertcat(*terms.values())
     x = ca.vertcat(q, qd, qdd, g)
-    p = ca.vertcat(tau_nom, foot_pos_nom, foot_rot_nom, trunk_rot_nom, cop_nom, loaded, height, root)
+    p = ca.vertcat(loaded, height, g_nom, root, tau_nom, foot_pos_nom, foot_rot_nom, trunk_rot_nom, cop_nom)
     quantities = ca.Function("frame_quantities", [x, p], [tau, ca.vertcat(*foot_pos),
                                                           ca.vertcat(*[ca.reshape(R.T, 9, 1) for R in foot_rot]),
                                                           ca.reshape(trunk.T, 9, 1), ca.vertcat(*cop_in_foot)])
@@ -505,11 +531,9 @@ def _nominal(built: InverseProblem) -> dict:
     frames = built.times.size
     p = np.zeros((frames, built.frame_function.size1_in(1)))
     nf = len(built.curves.feet)
-    p[:, -len(WEIGHT_KEYS) - 2 * nf:-len(WEIGHT_KEYS) - nf] = built.loaded
-    p[:, -len(WEIGHT_KEYS) - nf:-len(WEIGHT_KEYS)] = built.cop_height
+    p[:, :nf], p[:, nf:2 * nf] = built.loaded, built.cop_height  # the rest does not enter the quantities
     outputs = built.frame_quantities.map(frames)(x.T, p.T)
-    keys = ("tau", "foot_position", "foot_rotation", "trunk_rotation", "cop_in_foot")
-    return {k: v.full().T for k, v in zip(keys, outputs)}
+    return {k: v.full().T for k, v in zip(QUANTITIES, outputs)}
 
 
 # ---- the solution --------------------------------------------------------------------------------------------
@@ -540,10 +564,9 @@ class InverseSolution:
     def from_coefficients(cls, setup: InverseProblem, c, run: dict, seconds: float, weights=None):
         x = setup.frame_inputs(c)
         n = setup.model.n
-        p = setup.parameters(weights)
-        tau = setup.frame_quantities.map(setup.times.size)(x.T, p.T)[0].full().T
+        tau = setup.frame_quantities.map(setup.times.size)(x.T, setup.parameters(weights).T)[0].full().T
         r = setup.residuals(c, weights).reshape(setup.times.size, -1)
-        terms = {k: float(np.sum(r[:, setup.rows[k]] ** 2)) for k in WEIGHT_KEYS}
+        terms = {k: float(np.sum(r[:, setup.rows[k]] ** 2)) for k in setup.rows if k != "total"}
         return cls(setup, np.asarray(c, float), setup.times, x[:, :n], x[:, n:2 * n], x[:, 2 * n:3 * n],
                    _reactions(setup, x[:, 3 * n:]), tau, run["status"], run["success"], run["iterations"],
                    run["evaluations"], float(sum(terms.values())), terms, seconds,
@@ -602,6 +625,14 @@ class InverseSolution:
         out["change_rms_n"] = float(np.sqrt(np.mean(change[:, :3] ** 2)))
         out["change_rms_nm"] = float(np.sqrt(np.mean(change[:, 3:] ** 2)))
         return out
+
+    def quantities(self) -> dict:
+        """Per frame: ``tau`` (n; N·m / N), ``foot_position`` (3 per foot, m, ground frame), ``foot_rotation`` (9
+        per foot, row-major ground←calcaneus), ``trunk_rotation`` (9) and ``cop_in_foot`` (x, z per foot, m,
+        calcaneus frame) of the design — the quantities the reality penalties are changes of."""
+        x, p = self.setup.frame_inputs(self.coefficients), self.setup.parameters()
+        outputs = self.setup.frame_quantities.map(self.times.size)(x.T, p.T)
+        return {k: v.full().T for k, v in zip(QUANTITIES, outputs)}
 
     def reality(self) -> dict:
         """RMS change from the nominal of each reality term (papers' units: mm, deg, N, N·m; unweighted)."""
