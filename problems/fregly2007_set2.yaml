@@ -46,4 +46,9 @@ inverse:
     trunk_orientation: 10    # w5: trunk rotations, deg, lab frame
     pelvis_residual_forces: 10   # w6: N
     pelvis_residual_torques: 10  # w7: N·m
+    joint_angles: 0.1        # NOT in paper 002 (0 gives its cost exactly): rotational coordinates' change, deg.
+                             # The paper's terms leave the pelvis free to yaw between the fixed trunk and feet:
+                             # without this term the design yaws the pelvis 44–48° at heel strike and changes the
+                             # joint angles 9–13° RMS (docs/inverse.md); with it 2–3° RMS, and the KAM reductions
+                             # come within 15 points of the paper's on both peaks
   solver: levenberg-marquardt    # as the papers (Matlab's LM), here SciPy's MINPACK with CasADi's exact Jacobian

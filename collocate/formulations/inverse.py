@@ -57,6 +57,7 @@ MM, DEG = 1000.0, 180.0 / math.pi
 QUANTITIES = ("tau", "foot_position", "foot_rotation", "trunk_rotation", "cop_in_foot")
 SWING_WEIGHT = 0.01  # of the unloaded feet's reaction curves' change (N, mm, N·m)
 SWING_FIT_WEIGHT = 0.02  # of the unloaded frames in the fit of the reaction curves
+RANGE_WEIGHT = 10.0  # of a coordinate's excess beyond its range (deg, mm), as the foot path's
 THREADS = max(1, min(4, os.cpu_count() or 1))  # threads over the frames
 
 
@@ -142,7 +143,8 @@ class InverseProblem:
         frames = self.times.size
         n = len(self.curves.coordinates)
         nominal_reactions = self.frame_inputs(self.x0)[:, 3 * n:]
-        return np.hstack([self.loaded, np.tile(self.cop_height, (frames, 1)), nominal_reactions,
+        nominal_q = self.frame_inputs(self.x0)[:, :n]
+        return np.hstack([self.loaded, np.tile(self.cop_height, (frames, 1)), nominal_reactions, nominal_q,
                           np.tile(root, (frames, 1)), self.nominal["tau"], self.nominal["foot_position"],
                           self.nominal["foot_rotation"], self.nominal["trunk_rotation"], self.nominal["cop_in_foot"]])
 
@@ -289,7 +291,8 @@ def _minpack(built: InverseProblem, c0, weights) -> dict:
 
 
 def _ipopt(built: InverseProblem, c0, weights) -> dict:
-    """Ipopt on ½·|r|² of the same residuals (exact Hessian, CasADi MX graph of the frames)."""
+    """Ipopt on ½·|r|² of the same residuals (CasADi MX graph of the frames: exact gradient, limited-memory Hessian;
+    with the exact Hessian, CasADi's construction of it did not finish in 10 minutes here)."""
     s = built.problem.inverse
     k, n = built.basis.size, len(built.curves.coordinates)
     c = ca.MX.sym("c", c0.size)
@@ -303,7 +306,8 @@ def _ipopt(built: InverseProblem, c0, weights) -> dict:
     residual = built.frame_function.map(built.times.size)(x, ca.DM(built.parameters(weights).T))[0]
     solver = ca.nlpsol("inverse", "ipopt", {"x": c, "f": 0.5 * ca.sumsqr(residual)},
                        {"ipopt.print_level": 0, "print_time": False, "ipopt.tol": s.tolerance,
-                        "ipopt.max_iter": s.max_iterations})
+                        "ipopt.max_iter": s.max_iterations, "ipopt.hessian_approximation": "limited-memory",
+                        "ipopt.sb": "yes"})
     result = solver(x0=c0)
     stats = solver.stats()
     return {"x": np.array(result["x"]).ravel(), "success": bool(stats["success"]),
@@ -383,7 +387,7 @@ def build(problem: Problem, verbose: bool = True, compile_kernels: bool = False,
     fit_weights = mask + SWING_FIT_WEIGHT * (1 - mask)
     coefficients = np.vstack([basis.fit(times, q).T, basis.fit(times, data, fit_weights).T])
     t1 = time.perf_counter()
-    frame_function, frame_quantities, rows = _frame_function(model, problem, feet)
+    frame_function, frame_quantities, rows = _frame_function(model, problem, feet, varied)
     if compile_kernels:
         frame_function = compiled(frame_function)
     built = InverseProblem(problem, model, trial, start, end, times, basis, curves, coefficients, loaded, cop_height,
@@ -457,7 +461,20 @@ def _rotation_change(R, R_nominal):
     return 0.5 * ca.vertcat(A[2, 1] - A[1, 2], A[0, 2] - A[2, 0], A[1, 0] - A[0, 1])
 
 
-def _frame_function(model: Model, problem: Problem, feet) -> tuple[ca.Function, ca.Function, dict]:
+def _range_excess(model: Model, q):
+    """Not a paper term: how far (deg for hinges, mm for slides) each coordinate with a range lies outside it,
+    weighted :data:`RANGE_WEIGHT` — the model's joint ranges, which the collocation formulation imposes as bounds."""
+    rows = []
+    for i, c in enumerate(model.coordinates):
+        if c.range is None:
+            continue
+        scale = DEG if c.kind == "hinge" else MM
+        lower, upper = c.range
+        rows.append(scale * (ca.fmax(0, q[i] - upper) + ca.fmax(0, lower - q[i])))
+    return RANGE_WEIGHT * ca.vertcat(*rows)
+
+
+def _frame_function(model: Model, problem: Problem, feet, varied) -> tuple[ca.Function, ca.Function, dict]:
     """(x, p) -> (r, dr/dx) at one frame, with x = (q, q̇, q̈, ground-reaction curves) and p the parameters of
     :meth:`InverseProblem.parameters`; (x, p) -> the quantities the residuals are changes of; and the rows of r
     per cost term."""
@@ -470,6 +487,8 @@ def _frame_function(model: Model, problem: Problem, feet) -> tuple[ca.Function, 
     cop_nom, loaded = ca.SX.sym("cop_nom", 2 * nf), ca.SX.sym("loaded", nf)
     height, root = ca.SX.sym("cop_height", nf), ca.SX.sym("root_w", len(WEIGHT_KEYS))
     g_nom = ca.SX.sym("reactions_nom", len(REACTION_CURVES) * nf)
+    q_nom = ca.SX.sym("q_nom", n)
+    angles = [i for i in varied if model.coordinates[i].kind == "hinge"]
     w = dict(zip(WEIGHT_KEYS, ca.vertsplit(root)))
     wrench = ca.SX.zeros(6, len(model.body_names))
     origins, rotations, _ = model.kinematics_function(q)
@@ -509,6 +528,8 @@ def _frame_function(model: Model, problem: Problem, feet) -> tuple[ca.Function, 
         # their nominal there so that no coefficient direction is free (N, mm, N·m; negligible weight)
         "swing_reactions": SWING_WEIGHT * ca.vertcat(*[(1 - loaded[j]) * (g[6 * j:6 * j + 6] - g_nom[6 * j:6 * j + 6])
                                                        * ca.DM([1, 1, 1, MM, MM, 1]) for j in range(nf)]),
+        "joint_angles": w["joint_angles"] * DEG * (q[angles] - q_nom[angles]),
+        "joint_ranges": _range_excess(model, q),
     }
     rows, at = {}, 0
     for key, expression in terms.items():
@@ -517,7 +538,7 @@ def _frame_function(model: Model, problem: Problem, feet) -> tuple[ca.Function, 
     rows["total"] = at
     r = ca.vertcat(*terms.values())
     x = ca.vertcat(q, qd, qdd, g)
-    p = ca.vertcat(loaded, height, g_nom, root, tau_nom, foot_pos_nom, foot_rot_nom, trunk_rot_nom, cop_nom)
+    p = ca.vertcat(loaded, height, g_nom, q_nom, root, tau_nom, foot_pos_nom, foot_rot_nom, trunk_rot_nom, cop_nom)
     quantities = ca.Function("frame_quantities", [x, p], [tau, ca.vertcat(*foot_pos),
                                                           ca.vertcat(*[ca.reshape(R.T, 9, 1) for R in foot_rot]),
                                                           ca.reshape(trunk.T, 9, 1), ca.vertcat(*cop_in_foot)])

@@ -9,15 +9,18 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
-#: the cost terms of paper 002's Eq. 1, in its order (w1 … w7)
+#: the cost terms of paper 002's Eq. 1, in its order (w1 … w7), and one that is not in the paper (joint_angles)
 WEIGHT_KEYS = ("knee_adduction", "control_torques", "center_of_pressure", "foot_path", "trunk_orientation",
-               "pelvis_residual_forces", "pelvis_residual_torques")
+               "pelvis_residual_forces", "pelvis_residual_torques", "joint_angles")
 
 #: paper 002's first weight set: 1 for knee adduction, control torques and CoP, 10 for foot path, trunk, residuals
 PAPER_002_SET_1 = {"knee_adduction": 1.0, "control_torques": 1.0, "center_of_pressure": 1.0, "foot_path": 10.0,
                    "trunk_orientation": 10.0, "pelvis_residual_forces": 10.0, "pelvis_residual_torques": 10.0}
 #: paper 002's second set: 50 % more on knee adduction, 50 % less on control torques and CoP
 PAPER_002_SET_2 = {**PAPER_002_SET_1, "knee_adduction": 1.5, "control_torques": 0.5, "center_of_pressure": 0.5}
+#: the defaults: paper 002's first set and a small joint-angle term (not in the paper; docs/inverse.md: without it
+#: the pelvis yaws up to 48° between the fixed trunk and feet, joint angles change 9–13° RMS)
+DEFAULT_WEIGHTS = {**PAPER_002_SET_1, "joint_angles": 0.1}
 
 SOLVERS = ("levenberg-marquardt", "minpack", "ipopt")
 
@@ -33,6 +36,8 @@ _WEIGHT_DOCS = {
                               "ground axes)",
     "pelvis_residual_torques": "change of the pelvis residual torques (N·m; generalized forces of the pelvis "
                                "rotations)",
+    "joint_angles": "not in paper 002 (0 = the paper's cost): change of every varied rotational coordinate from "
+                    "nominal (deg); the paper's terms leave the pelvis free to yaw between the fixed trunk and feet",
 }
 
 
@@ -50,7 +55,7 @@ class InverseSettings:
 
     frames: int = 101
     harmonics: int = 8
-    weights: dict = field(default_factory=lambda: dict(PAPER_002_SET_1))
+    weights: dict = field(default_factory=lambda: dict(DEFAULT_WEIGHTS))
     knees: str = "affected"
     prescribed: tuple[str, ...] = ("pelvis_tx", "pelvis_tz")
     solver: str = "levenberg-marquardt"
@@ -71,8 +76,8 @@ class InverseSettings:
 
 
 def inverse_schema() -> dict:
-    """The JSON Schema of the ``inverse:`` section (defaults = paper 002's first weight set)."""
-    weight = lambda key: {"type": "number", "minimum": 0, "default": PAPER_002_SET_1[key],  # noqa: E731
+    """The JSON Schema of the ``inverse:`` section (weights: :data:`DEFAULT_WEIGHTS`)."""
+    weight = lambda key: {"type": "number", "minimum": 0, "default": DEFAULT_WEIGHTS[key],  # noqa: E731
                           "description": _WEIGHT_DOCS[key]}
     return {
         "type": "object", "additionalProperties": False, "default": {},
@@ -86,7 +91,7 @@ def inverse_schema() -> dict:
                           "description": "Fourier harmonics per curve (coefficients: 4 + 2·harmonics)"},
             "weights": {"type": "object", "additionalProperties": False, "default": {},
                         "description": "weights of the squared errors (mm, deg, N, N·m); defaults: paper 002's "
-                                       "first set",
+                                       "first set and joint_angles 0.1",
                         "properties": {k: weight(k) for k in WEIGHT_KEYS}},
             "knees": {"enum": ["affected", "both"], "default": "affected",
                       "description": "whose knee adduction torque is minimized"},
