@@ -29,7 +29,7 @@ from ..analysis.consistency import describe_trial_residuals, trial_residuals
 from ..model.contact_calibration import fit_sphere_offsets, with_sphere_offsets
 from ..conventions import GRAVITY
 from ..data import DataWarning
-from ..errors import display_path
+from ..errors import DataError, display_path
 from ..problem.goals import GoalContext
 from .ipopt import peak_memory_mb, progress_line, run_ipopt
 from ..model.model import Model
@@ -316,14 +316,19 @@ def walking_surface_velocity(problem: Problem, model: Model, trial, times) -> np
     """The walking surface's velocity (m/s, ground frame): given, detected ("auto"), or at rest. A given belt is
     checked against the trial's own estimate (overground: zero, the pelvis progresses; treadmill: the stance
     ankle's velocity): a belt given for an overground trial, or one far from the treadmill's estimate, is a
-    :class:`ProblemError` at ``trial.belt_velocity_m_s``."""
+    :class:`ProblemError` at ``trial.belt_velocity_m_s``. A given belt is taken unchecked when ``times`` hold no
+    complete stance of the affected leg to estimate it from (an explicit window that starts at a heel strike, or a
+    designed motion over one stance)."""
     if problem.belt_velocity is None:
         return np.zeros(3)
     motion = trial_motion(model, trial, times, problem.filter, problem.affected_side)
-    estimate = mechanics.belt_velocity(model, motion, problem.event_threshold_n)
     if problem.belt_velocity == "auto":
-        return estimate
+        return mechanics.belt_velocity(model, motion, problem.event_threshold_n)
     given = np.asarray(problem.belt_velocity, float)
+    try:
+        estimate = mechanics.belt_velocity(model, motion, problem.event_threshold_n)
+    except DataError:  # no complete stance in the times: nothing to check the given belt against
+        return given
     gap = float(np.linalg.norm(mechanics.horizontal(given - estimate)))
     if gap > max(BELT_MISMATCH_M_S, BELT_MISMATCH_FRACTION * float(np.linalg.norm(estimate))):
         pelvis = float(np.linalg.norm(mechanics.pelvis_velocity(model, motion)))
