@@ -620,8 +620,9 @@ class InverseSolution:
                 f"measured trial: KAM {fmt(peaks['kam'], 'pre', 'post')}")
 
     def summary(self) -> dict:
-        """summary.json: the collocation solve's keys (status, peaks, paper_outcome, analysis, outcome, ...) plus
-        ``formulation``, ``fit_rms``, ``residual_loads``, ``reality_rms`` and ``nominal`` (the baseline)."""
+        """summary.json: the collocation solve's keys (status, peaks, paper_outcome, analysis, outcome,
+        floor_velocity_m_s, ...) plus ``formulation``, ``fit_rms``, ``residual_loads``, ``reality_rms`` and
+        ``nominal`` (the baseline)."""
         peaks, p = self.peaks(), self.problem
         change = lambda a, b: [100.0 * (y - x) / abs(x) if x else float("nan") for x, y in zip(a, b)]  # noqa: E731
         measured = {f"{m}_peaks_nm": {"pre": peaks[m]["pre"], "post": peaks[m]["post"],
@@ -645,6 +646,7 @@ class InverseSolution:
             "fit_rms": self.setup.fit_rms,
             "reality_rms": self.reality(),
             "residual_loads": self.residual_loads(),
+            "floor_velocity_m_s": [float(v) for v in self.setup.floor_velocity],
             "window_s": [self.setup.start, self.setup.end],
             "stance_s": [float(t) for t in self.setup.stance],
             "frames": int(self.times.size),
