@@ -22,6 +22,8 @@ COMMANDS = {
                        "moments and summary.json"),
     "study": ("study", "solve every participant, trial, problem and variant of a study file (YAML) in parallel; "
                        "resumable; study.json and report.html"),
+    "compare": ("compare", "solve one trial with several formulations (one problem file each: collocation, inverse) "
+                           "and compare them over the affected stance; compare.json, compare.html"),
     "report": ("report", "write a self-contained HTML report (peaks, steps, lever arms, figures, animation) of "
                          "solve output folders"),
     "baseline": ("baseline", "inverse dynamics of a trial with its measured GRF: id.sto, knee_moments.sto "

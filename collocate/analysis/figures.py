@@ -186,3 +186,32 @@ def tradeoff_figure(points):
         ax.legend()
         fig.tight_layout()
     return fig
+
+
+#: the series of a comparison (``collocate compare``): colour, line style, legend label
+COMPARE_SERIES = {"measured": (PRE, "-", "measured trial"), "collocation": (POST, "-", "collocation (paper 004)"),
+                  "inverse": ("#2e8b57", "-", "inverse (paper 002)"), "reference": ("#8e44ad", "-", "reference"),
+                  "realized": ("#7f8c8d", "--", "collocation tracking the inverse design")}
+
+
+def overlay_figure(percent, panels, ncols: int = 2, series=None):
+    """Curves of several series overlaid over % stance, one panel each. ``panels``: ``[(title, ylabel, {series
+    name: curve on percent}), ...]``; ``series``: name → (colour, line style, label), default
+    :data:`COMPARE_SERIES` (unknown names get the default colour cycle). One legend below the panels."""
+    series = {**COMPARE_SERIES, **(series or {})}
+    rows = -(-len(panels) // ncols)
+    with style():
+        fig, axes = plt.subplots(rows, ncols, figsize=(3.6 * ncols, 2.6 * rows), squeeze=False)
+        handles = {}
+        for ax, (title, ylabel, curves) in zip(axes.ravel(), panels):
+            for name, curve in curves.items():
+                colour, line, label = series.get(name, (None, "-", name))
+                (handle,) = ax.plot(percent, curve, color=colour, ls=line, lw=1.4, label=label)
+                handles.setdefault(label, handle)
+            ax.axhline(0.0, color="black", lw=0.5)
+            ax.set(xlim=(0, 100), xlabel="stance (%, heel strike → toe-off)", ylabel=ylabel, title=title)
+        for ax in axes.ravel()[len(panels):]:
+            ax.set_visible(False)
+        fig.tight_layout(rect=(0, 0.06 if rows > 1 else 0.12, 1, 1))
+        fig.legend(list(handles.values()), list(handles), loc="lower center", ncol=min(len(handles), 3))
+    return fig
