@@ -22,7 +22,7 @@ import numpy as np
 from . import figures, mechanics, summaries
 from .report import STYLE, Result, image
 from ..conventions import DEFAULT_EVENT_THRESHOLD_N, SIDE_SUFFIX, SIDES
-from ..data import FootReaction, detect_events, load_trial, read_storage
+from ..data import FootReaction, load_trial, read_storage
 from ..errors import DataError
 from ..model.model import Model
 
@@ -204,21 +204,20 @@ def reference_files(folder) -> dict:
 
 
 def reference_stance(time, vertical_n, threshold_n: float) -> tuple[tuple[float, float], bool]:
-    """((heel strike, toe-off) s, complete) of one foot's vertical force: its first complete stance; else, for a
-    file that starts loaded (a gait cycle from its heel strike), from the first sample to the first unloaded one
-    (complete True); a stance still loaded at the end is returned with complete False."""
+    """((heel strike, toe-off) s, complete) of one foot's vertical force (N): its longest loaded run (above
+    ``threshold_n``), from its first loaded sample to the first unloaded one after it (as
+    :func:`collocate.data.detect_events`), or to the last sample when it is still loaded there. ``complete``: the
+    run ends inside the file and starts either inside it or at its first sample (a gait cycle from its heel
+    strike, as the lab's one-cycle files)."""
     time, vertical_n = np.asarray(time, float), np.asarray(vertical_n, float)
-    found = detect_events(time, vertical_n, threshold_n).stances()
-    if found:
-        return (float(found[0][0]), float(found[0][1])), True
     loaded = vertical_n > threshold_n
     if not loaded.any():
         raise DataError(f"the foot never carries more than {threshold_n:g} N")
-    start = int(np.argmax(loaded))
-    off = np.flatnonzero(~loaded[start:])
-    if off.size:
-        return (float(time[start]), float(time[start + off[0]])), bool(start == 0)
-    return (float(time[start]), float(time[-1])), False
+    edges = np.flatnonzero(np.diff(np.concatenate([[0], loaded.astype(int), [0]])))
+    runs = [(int(a), int(b)) for a, b in zip(edges[::2], edges[1::2])]  # [first loaded, first unloaded) samples
+    span = lambda run: time[min(run[1], time.size - 1)] - time[run[0]]  # noqa: E731
+    a, b = max(runs, key=span)
+    return (float(time[a]), float(time[min(b, time.size - 1)])), bool(b < time.size)
 
 
 @dataclass
