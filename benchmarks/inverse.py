@@ -50,7 +50,8 @@ def main(argv=None):
     first = {r["set"]: r["solve_s"] for r in rows if r["solver"] == args.solvers[0]}
     print(f"fit RMS: {', '.join(f'{k} {v:.3g}' for k, v in rows[0]['fit_rms'].items())}")
     for r in rows:
-        kam = "/".join(f"{v:.1f}" for v in r["kam_nominal_nm"]) + " → " + "/".join(f"{v:.1f}" for v in r["kam_design_nm"])
+        pair = lambda values: "/".join(f"{v:.1f}" for v in values)  # noqa: E731
+        kam = f"{pair(r['kam_nominal_nm'])} → {pair(r['kam_design_nm'])}"
         reduction = "/".join(f"{v:.0f}" for v in r["kam_reduction_pct"])
         paper = "/".join(str(v) for v in PAPER[r["set"]])
         reality = ", ".join(f"{k} {v:.2f}" for k, v in r["reality_rms"].items() if k != "knee_adduction")

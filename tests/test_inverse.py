@@ -152,18 +152,18 @@ def _cop_change_mm(solution) -> float:
 
 
 def test_ice_walk_without_the_centre_of_pressure_term(set_1):
-    """Without the CoP penalty the CoP leaves the foot (foot half-width ~5 cm; paper 001's criterion) and the KAM
-    falls further. Converged, the mediolateral/vertical force ratio also triples (0.11 → 0.32, docs/inverse.md;
-    paper 003: "tripled"); this test stops at 60 iterations."""
+    """Without the CoP penalty the CoP leaves the foot (foot half-width ~5 cm; paper 001's criterion: measured up
+    to 117 mm from its place in the foot) and the KAM falls further."""
     ice = _build(overrides=[*PAPER_COST, "inverse.weights.center_of_pressure=0", "inverse.max_iterations=60"]).solve(
         None, verbose=False)
     assert _cop_change_mm(set_1) < 15  # measured 6.4
-    assert _cop_change_mm(ice) > 100  # measured 472 (converged)
+    assert _cop_change_mm(ice) > 100  # measured 117 (converged, with the joint-range term)
     assert max(ice.peaks()["kam"]["post"]) < max(set_1.peaks()["kam"]["post"])
 
 
 def test_hula_walk_with_free_pelvis_translations(set_1):
-    """Varying the pelvis horizontal translations too swings the pelvis sideways (measured 44 → 222 mm)."""
+    """Varying the pelvis horizontal translations too swings the pelvis sideways (measured 44 → 222 mm) and the knee
+    comes under it."""
     hula = _build(overrides=[*PAPER_COST, 'inverse.prescribed=["knee_adduction_*", "knee_rotation_*"]',
                              "inverse.max_iterations=60"]).solve(None, verbose=False)
     i = set_1.model.coordinate_index("pelvis_tz")
@@ -173,9 +173,9 @@ def test_hula_walk_with_free_pelvis_translations(set_1):
 
 
 def test_supermodel_walk_without_the_foot_path_term(set_1):
-    """Without the foot-path penalty the stance foot is placed under the body's midline (measured: its lateral
-    offset from the pelvis over the stance 51 → 5 mm; knee 85 → 46 mm) and the KAM nearly vanishes; with it the
-    foot stays put (the knee medializes, 85 → 69 mm: the medial-thrust strategy)."""
+    """Without the foot-path penalty the feet leave their paths (RMS change ~60 mm·deg against 0.3–0.4), the knee
+    comes under the body (its lateral offset from the pelvis over the stance 85 → 39–58 mm, measured at 40–200
+    iterations) and the KAM nearly vanishes; with the penalty the stance foot stays put."""
     supermodel = _build(overrides=[*PAPER_COST, "inverse.weights.foot_path=0", "inverse.max_iterations=60"]).solve(
         None, verbose=False)
     model = set_1.model
@@ -187,7 +187,8 @@ def test_supermodel_walk_without_the_foot_path_term(set_1):
 
     nominal = set_1.nominal()
     assert lateral_mm(set_1, "calcn_r") == pytest.approx(lateral_mm(nominal, "calcn_r"), abs=2)
-    assert lateral_mm(supermodel, "calcn_r") < lateral_mm(nominal, "calcn_r") - 30
+    assert set_1.reality()["foot_path"] < 1 and supermodel.reality()["foot_path"] > 20
+    assert lateral_mm(supermodel, "tibia_r") < lateral_mm(nominal, "tibia_r") - 25
     assert max(supermodel.peaks()["kam"]["post"]) < 0.5 * max(set_1.peaks()["kam"]["post"])
 
 

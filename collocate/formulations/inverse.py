@@ -321,22 +321,35 @@ SOLVERS = {"levenberg-marquardt": _levenberg_marquardt, "minpack": _minpack, "ip
 # ---- build ---------------------------------------------------------------------------------------------------
 
 def cycle_times(problem: Problem, trial) -> tuple[float, float]:
-    """(heel strike, next heel strike) s of the affected leg: the cycle that starts at stance ``window.stance``
-    (an explicit window: the first cycle that starts in it)."""
+    """The optimization window (s): the affected leg's gait cycle (heel strike to the next heel strike) that starts
+    at stance ``window.stance``; or an explicit ``window.start_s``/``end_s`` as given (for a trial without a whole
+    cycle: the curves need not be periodic), which must hold a complete affected stance."""
     side, threshold = problem.affected_side, problem.event_threshold_n
-    strikes = [hs for hs, _ in trial.events(side, threshold).stances()]
-    strikes += [float(t) for t in trial.events(side, threshold).heel_strike if float(t) > strikes[-1]] \
-        if strikes else []
-    cycles = list(zip(strikes[:-1], strikes[1:]))
+    events = trial.events(side, threshold)
     if problem.window.start is not None:
-        cycles = [c for c in cycles if c[0] >= problem.window.start - 1e-9]
-        index = 0
-    else:
-        index = problem.window.stance
-    if not cycles or not -len(cycles) <= index < len(cycles):
+        start, end = float(problem.window.start), float(problem.window.end)
+        if not any(hs >= start - 1e-9 and to <= end + 1e-9 for hs, to in events.stances()):
+            raise problem_error(problem, "window.start_s", f"the window {start:g}–{end:g} s holds no complete {side} "
+                                f"stance (complete stances: {_stances(events)})")
+        lo, hi = trial.span
+        if start < lo - 1e-9 or end > hi + 1e-9:
+            raise problem_error(problem, "window.start_s" if start < lo - 1e-9 else "window.end_s",
+                                f"the window {start:g}–{end:g} s is not inside the data {lo:g}–{hi:g} s")
+        return start, end
+    strikes = [hs for hs, _ in events.stances()]
+    strikes += [float(t) for t in events.heel_strike if float(t) > strikes[-1]] if strikes else []
+    cycles = list(zip(strikes[:-1], strikes[1:]))
+    index = problem.window.stance
+    if not -len(cycles) <= index < len(cycles):
         raise problem_error(problem, "window.stance", f"the {side} leg has {len(cycles)} complete gait cycle(s) "
-                            f"(heel strike to heel strike, {threshold:g} N) in the trial; cycle {index} requested")
+                            f"(heel strike to heel strike, {threshold:g} N) in the trial; cycle {index} requested "
+                            f"(complete stances: {_stances(events)}). A trial without a whole cycle can be optimized "
+                            "over an explicit window holding one stance: --set 'window={start_s: …, end_s: …}'")
     return cycles[index]
+
+
+def _stances(events) -> str:
+    return ", ".join(f"{hs:.3f}–{to:.3f} s" for hs, to in events.stances()) or "none"
 
 
 def _check_model(problem: Problem, model: Model) -> None:
@@ -431,8 +444,9 @@ def _with_lead_in(trial, start: float, end: float, lead_s: float = 0.1) -> np.nd
 
 
 def _stance_in_cycle(problem: Problem, trial, start: float, end: float) -> tuple[float, float]:
+    """The affected stance (heel strike, toe-off; s) that starts in the window."""
     for hs, to in trial.events(problem.affected_side, problem.event_threshold_n).stances():
-        if abs(hs - start) < 1e-9:
+        if start - 1e-9 <= hs < end:
             return hs, min(to, end)
     return start, end
 
