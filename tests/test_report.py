@@ -243,3 +243,27 @@ def test_report_renders_in_headless_chromium(report):
     image = np.asarray(Image.open(shot).convert("L"), float)
     assert image.shape == (2000, 1200)
     assert image.std() > 10  # text, tables and figures, not a blank page
+
+
+def test_a_loaded_frame_without_cop_reads_back_as_nan(tmp_path):
+    """grf_table writes an undefined CoP as 0; a loaded frame whose source gave no CoP (plates define it above their
+    own load threshold) must read back as nan, not as the ground origin (it put the CoP 0.7 m from the foot)."""
+    from collocate import load_model
+    from collocate.analysis.report import motion_from_files
+    from collocate.data import grf_table, write_storage
+    from collocate.formulations.solution import write_states
+
+    from .conftest import MODELS
+
+    model = load_model(MODELS / "gait3d.xml")
+    times = np.linspace(0.0, 0.02, 3)
+    write_states(tmp_path / "states.sto", model, times, np.zeros((3, model.n)), np.zeros((3, model.n)))
+    force = np.array([[0.0, 0.0, 0.0], [1.0, 40.0, -3.0], [5.0, 300.0, -10.0]])
+    cop = np.array([[np.nan] * 3, [np.nan] * 3, [0.2, 0.0, 0.1]])
+    zeros = np.zeros((3, 3))
+    write_storage(tmp_path / "grf.mot", grf_table(times, {"right": (force, cop, zeros), "left": (zeros, cop, zeros)}),
+                  name="grf")
+    right = motion_from_files(model, tmp_path / "states.sto", tmp_path / "grf.mot", "right").foot("right")
+    assert np.isnan(right.cop[:2]).all()
+    np.testing.assert_allclose(right.cop[2], [0.2, 0.0, 0.1])
+    np.testing.assert_allclose(right.force, force)

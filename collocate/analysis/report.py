@@ -92,7 +92,9 @@ def motion_from_files(model, states_path: Path, grf_path: Path, side: str, belt=
         if all(c in grf.labels for c in cols):
             data = grf.data[:, [grf.labels.index(c) for c in cols]]
             force, cop, moment = data[:, :3], data[:, 3:6].copy(), data[:, 6:]
-            cop[np.abs(force[:, 1]) < 1e-9] = np.nan
+            # grf_table writes an undefined CoP as 0: an unloaded foot, or a loaded one the source gave no CoP
+            # (plates define it above their own load threshold)
+            cop[(np.abs(force[:, 1]) < 1e-9) | np.all(cop == 0.0, axis=1)] = np.nan
             feet[foot] = FootReaction(foot, grf.time, force, cop, moment)
     return mechanics.Motion(states.time, tuple(names), q, feet, side, qdot,
                            belt_velocity=None if belt is None else np.asarray(belt, float))
