@@ -475,11 +475,13 @@ def _rotation_change(R, R_nominal):
     return 0.5 * ca.vertcat(A[2, 1] - A[1, 2], A[0, 2] - A[2, 0], A[1, 0] - A[0, 1])
 
 
-def _range_excess(model: Model, q):
-    """Not a paper term: how far (deg for hinges, mm for slides) each coordinate with a range lies outside it,
-    weighted :data:`RANGE_WEIGHT` — the model's joint ranges, which the collocation formulation imposes as bounds."""
+def _range_excess(model: Model, q, varied):
+    """Not a paper term: how far (deg for hinges, mm for slides) each varied coordinate with a range lies outside
+    it, weighted :data:`RANGE_WEIGHT` — the model's joint ranges, which the collocation formulation imposes as
+    bounds."""
     rows = []
-    for i, c in enumerate(model.coordinates):
+    for i in varied:
+        c = model.coordinates[i]
         if c.range is None:
             continue
         scale = DEG if c.kind == "hinge" else MM
@@ -543,7 +545,7 @@ def _frame_function(model: Model, problem: Problem, feet, varied) -> tuple[ca.Fu
         "swing_reactions": SWING_WEIGHT * ca.vertcat(*[(1 - loaded[j]) * (g[6 * j:6 * j + 6] - g_nom[6 * j:6 * j + 6])
                                                        * ca.DM([1, 1, 1, MM, MM, 1]) for j in range(nf)]),
         "joint_angles": w["joint_angles"] * DEG * (q[angles] - q_nom[angles]),
-        "joint_ranges": _range_excess(model, q),
+        "joint_ranges": _range_excess(model, q, varied),
     }
     rows, at = {}, 0
     for key, expression in terms.items():
