@@ -147,7 +147,7 @@ def _ipopt_seconds(log: str) -> float | None:
 
 def compare_one(name: str, scheme: str, workdir: Path, threads: int = 2, moco_hessian: str = "limited-memory",
                 moco_sparsity: str | None = None, compile_kernels: bool = False,
-                moco_mode: str = "explicit", moco_limit_s: float | None = None) -> dict:
+                moco_mode: str = "explicit", moco_limit_s: float | None = None, moco_fd: str = "forward") -> dict:
     """Solve one trial and scheme on both sides; one table row."""
     from collocate.analysis import mechanics
     from collocate.api import solve
@@ -192,7 +192,7 @@ def compare_one(name: str, scheme: str, workdir: Path, threads: int = 2, moco_he
            "accel_bounds": a_bounds, "tolerance": problem.solver.get("tolerance", options.get("tol", 1e-4)),
            "constraint_tolerance": options.get("constr_viol_tol", 1e-4),
            "max_iterations": options.get("max_iter", 1000), "threads": threads, "hessian": moco_hessian,
-           "sparsity_detection": moco_sparsity, "dynamics_mode": moco_mode,
+           "sparsity_detection": moco_sparsity, "dynamics_mode": moco_mode, "finite_difference_scheme": moco_fd,
            "guess": {"time": grid, "q": q_ref, "u": u_ref, "a": a_ref,
                      "e": np.clip(ocp.guess_excitation(grid), -1, 1)},
            "force_names": prep["force_names"]}
@@ -235,7 +235,8 @@ def compare_one(name: str, scheme: str, workdir: Path, threads: int = 2, moco_he
            "moco": {"status": moco["status"], "success": moco["success"], "build_s": moco_build, "solve_s": moco_solve,
                     "iterations": moco["iterations"], "objective": moco["objective"], "terms": moco["terms"],
                     "solver_duration_s": moco["solver_duration_s"], "hessian": moco_hessian,
-                    "sparsity_detection": moco_sparsity or "none", "dynamics_mode": moco_mode},
+                    "sparsity_detection": moco_sparsity or "none", "dynamics_mode": moco_mode,
+                    "finite_difference_scheme": moco_fd},
            "objective_diff_pct": 100 * (moco["objective"] - sol.objective) / sol.objective,
            "joint_angle_rms_deg": angle_rms, "vertical_grf_rms_pct_bw": grf_rms,
            "ratio": moco_solve / sol.solve_seconds,
@@ -284,6 +285,9 @@ def main(argv=None):
     parser.add_argument("--moco-dynamics-mode", default="explicit", choices=["explicit", "implicit"],
                         help="Moco's multibody_dynamics_mode (default: Moco's default, explicit; both give the same "
                              "discretized optimum: q̈ = forward dynamics at every point)")
+    parser.add_argument("--moco-fd", default="forward", choices=["forward", "central", "backward"],
+                        help="Moco's optim_finite_difference_scheme (default: forward, as MocoTrack and MocoInverse "
+                             "set it; MocoCasADiSolver's own default, central, is 3-4x slower per iteration)")
     parser.add_argument("--moco-limit-s", type=float, default=None,
                         help="ask Moco to stop after this many seconds (its stop file); the row then says it did "
                              "not converge and its ratio is a lower bound")
@@ -302,7 +306,7 @@ def main(argv=None):
             try:
                 row = compare_one(name, scheme, workdir, args.threads, args.moco_hessian,
                                   args.moco_sparsity, args.compile_kernels, args.moco_dynamics_mode,
-                                  args.moco_limit_s)
+                                  args.moco_limit_s, args.moco_fd)
             except Exception as exc:  # one failed comparison does not hide the others
                 row = {"trial": name, "scheme": scheme, "error": f"{type(exc).__name__}: {str(exc)[-500:]}"}
             rows.append(row)

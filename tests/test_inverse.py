@@ -216,3 +216,14 @@ def test_errors_name_the_field(shared_data, tmp_path):
         _build(overrides=['inverse.prescribed=["pelvis_x*"]'])
     with pytest.raises(ProblemError, match="add_knee_dofs"):
         _build(overrides=["model.add_knee_dofs=false"])
+
+
+@pytest.mark.parametrize("solver", ["minpack", "ipopt"])
+def test_the_other_solvers_work_on_the_same_residuals(shared_data, solver):
+    """MINPACK and Ipopt (whose MX graph needs the symbolic kernel even when the build compiled it) lower the same
+    cost from the nominal in a few iterations."""
+    built = _build(overrides=["inverse.max_iterations=3"])
+    start = float(np.sum(built.residuals(built.x0) ** 2))
+    solution = built.solve(None, verbose=False, solver=solver)
+    assert solution.solver == solver
+    assert solution.objective < start

@@ -105,6 +105,7 @@ class InverseProblem:
     stages: dict = field(default_factory=dict)
     warnings: list = field(default_factory=list)
     threads: int = THREADS
+    symbolic_frame_function: ca.Function | None = None  # the SX one when frame_function is compiled (Ipopt's MX graph)
 
     @property
     def build_seconds(self) -> float:
@@ -218,7 +219,7 @@ class InverseProblem:
         c0 = self.x0 if initial_coefficients is None else np.asarray(initial_coefficients, float)
         method = solver or self.problem.inverse.solver
         t0 = time.perf_counter()
-        run = SOLVERS[method](self, c0, weights)
+        run = {**SOLVERS[method](self, c0, weights), "solver": method}
         seconds = time.perf_counter() - t0
         solution = InverseSolution.from_coefficients(self, run["x"], run, seconds, weights)
         if out is not None:
@@ -303,7 +304,8 @@ def _ipopt(built: InverseProblem, c0, weights) -> dict:
     reactions = varied[len(rows):, :]
     b = [ca.DM(built.basis.matrix(built.times, d).T) for d in (0, 1, 2)]
     x = ca.vertcat(ca.mtimes(kin, b[0]), ca.mtimes(kin, b[1]), ca.mtimes(kin, b[2]), ca.mtimes(reactions, b[0]))
-    residual = built.frame_function.map(built.times.size)(x, ca.DM(built.parameters(weights).T))[0]
+    frame = built.symbolic_frame_function if built.symbolic_frame_function is not None else built.frame_function
+    residual = frame.map(built.times.size)(x, ca.DM(built.parameters(weights).T))[0]
     solver = ca.nlpsol("inverse", "ipopt", {"x": c, "f": 0.5 * ca.sumsqr(residual)},
                        {"ipopt.print_level": 0, "print_time": False, "ipopt.tol": s.tolerance,
                         "ipopt.max_iter": s.max_iterations, "ipopt.hessian_approximation": "limited-memory",
@@ -400,14 +402,13 @@ def build(problem: Problem, verbose: bool = True, compile_kernels: bool = False,
     fit_weights = mask + SWING_FIT_WEIGHT * (1 - mask)
     coefficients = np.vstack([basis.fit(times, q).T, basis.fit(times, data, fit_weights).T])
     t1 = time.perf_counter()
-    frame_function, frame_quantities, rows = _frame_function(model, problem, feet, varied)
-    if compile_kernels:
-        frame_function = compiled(frame_function)
+    symbolic, frame_quantities, rows = _frame_function(model, problem, feet, varied)
+    frame_function = compiled(symbolic) if compile_kernels else symbolic
     built = InverseProblem(problem, model, trial, start, end, times, basis, curves, coefficients, loaded, cop_height,
                            {}, {}, _stance_in_cycle(problem, trial, start, end),
                            walking_surface_velocity(problem, model, trial, _with_lead_in(trial, start, end)),
                            frame_function, frame_quantities,
-                           rows, threads=threads or THREADS)
+                           rows, threads=threads or THREADS, symbolic_frame_function=symbolic)
     built.fit_rms = _fit_rms(built, q, data, mask)
     built.nominal = _nominal(built)
     built.stages = {"problem, data and fit": t1 - t0, "residual function": time.perf_counter() - t1}
@@ -607,7 +608,7 @@ class InverseSolution:
         return cls(setup, np.asarray(c, float), setup.times, x[:, :n], x[:, n:2 * n], x[:, 2 * n:3 * n],
                    _reactions(setup, x[:, 3 * n:]), tau, run["status"], run["success"], run["iterations"],
                    run["evaluations"], float(sum(terms.values())), terms, seconds,
-                   weights and "custom" or setup.problem.inverse.solver)
+                   run.get("solver", setup.problem.inverse.solver))
 
     @property
     def model(self) -> Model:
@@ -628,7 +629,7 @@ class InverseSolution:
 
     def nominal(self) -> InverseSolution:
         """The nominal fit as a solution (the inverse formulation's own baseline)."""
-        run = {"status": "nominal fit", "success": True, "iterations": 0, "evaluations": 0}
+        run = {"status": "nominal fit", "success": True, "iterations": 0, "evaluations": 0, "solver": "none"}
         return InverseSolution.from_coefficients(self.setup, self.setup.x0, run, 0.0)
 
     def knee_moments(self) -> dict:
