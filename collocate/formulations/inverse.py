@@ -18,6 +18,7 @@ against the measured trial.
 from __future__ import annotations
 
 import fnmatch
+import functools
 import json
 import math
 import os
@@ -133,8 +134,18 @@ class InverseProblem:
         """(frames, 3n + nreactions): q, q̇, q̈ and the raw ground-reaction curves at every frame."""
         full = self.full_coefficients(c)
         n = len(self.curves.coordinates)
-        b = [self.basis.matrix(self.times, d) for d in (0, 1, 2)]
+        b = self._basis_at_frames
         return np.hstack([b[0] @ full[:n].T, b[1] @ full[:n].T, b[2] @ full[:n].T, b[0] @ full[n:].T])
+
+    @functools.cached_property
+    def _basis_at_frames(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The basis and its first and second time derivatives at the frames (frames × coefficients each)."""
+        return tuple(self.basis.matrix(self.times, d) for d in (0, 1, 2))
+
+    @functools.cached_property
+    def _nominal_inputs(self) -> np.ndarray:
+        """:meth:`frame_inputs` of the nominal fit."""
+        return self.frame_inputs(self.x0)
 
     def parameters(self, weights: dict | None = None) -> np.ndarray:
         """(frames, np): per frame the loaded flags, the CoP heights, the nominal reaction curves, √weights and the
@@ -143,8 +154,8 @@ class InverseProblem:
         root = np.sqrt([w[k] for k in WEIGHT_KEYS])
         frames = self.times.size
         n = len(self.curves.coordinates)
-        nominal_reactions = self.frame_inputs(self.x0)[:, 3 * n:]
-        nominal_q = self.frame_inputs(self.x0)[:, :n]
+        nominal_reactions = self._nominal_inputs[:, 3 * n:]
+        nominal_q = self._nominal_inputs[:, :n]
         return np.hstack([self.loaded, np.tile(self.cop_height, (frames, 1)), nominal_reactions, nominal_q,
                           np.tile(root, (frames, 1)), self.nominal["tau"], self.nominal["foot_position"],
                           self.nominal["foot_rotation"], self.nominal["trunk_rotation"], self.nominal["cop_in_foot"]])
@@ -176,7 +187,7 @@ class InverseProblem:
         """d(residuals)/d(varied coefficients) from the per-frame d(residuals)/d(q, q̇, q̈, reaction curves)
         (frames, m, nx): the basis and its derivatives on each varied curve."""
         n, varied = len(self.curves.coordinates), list(self.curves.varied)
-        b = [self.basis.matrix(self.times, d) for d in (0, 1, 2)]
+        b = self._basis_at_frames
         frames, m = jx.shape[:2]
         kin = sum(np.einsum("fmv,fk->fmvk", jx[:, :, d * n:(d + 1) * n][:, :, varied], b[d]) for d in range(3))
         reactions = np.einsum("fmj,fk->fmjk", jx[:, :, 3 * n:], b[0])
