@@ -3,7 +3,7 @@ both transcriptions — build seconds, solve seconds, iterations, peak memory pe
 and per trial the KAM and KFM peaks before → after (N·m) and whether they show paper 004's outcome.
 
     python benchmarks/solve.py [--schemes trapezoidal hermite-simpson] [--trials all|quick] [--json]
-                               [--set FIELD=VALUE ...]
+                               [--kernels auto|vm|compiled] [--set FIELD=VALUE ...]
 
 Each solve runs in its own process (so peak memory is per solve). The leg is the right one where the trial has
 a complete right stance, else the left. Targets (issue 5, this 2-core machine): trapezoidal median solve ≤ 10 s,
@@ -68,17 +68,32 @@ def affected_side(name: str) -> str:
     return "right" if trial.windows("right") else "left"
 
 
-def run_one(name: str, scheme: str, compile_kernels: bool = False, extra=()) -> dict:
-    """Solve one trial and scheme in this process; the figures of one benchmark row. ``extra``: further
-    ``--set`` overrides of the problem file."""
-    from collocate.api import solve
+def _problem(name: str, scheme: str, extra=()):
     from collocate.problem.file import load_problem
 
-    problem = load_problem(GUPTA, overrides(name, scheme) + [f"participant.affected_side={affected_side(name)}",
-                                                              *extra])
-    solution = solve(problem, None, verbose=False, compile_kernels=compile_kernels)
+    return load_problem(GUPTA, overrides(name, scheme) + [f"participant.affected_side={affected_side(name)}", *extra])
+
+
+def compile_family(name: str, extra=()) -> None:
+    """Fill the kernel cache for this trial's model family and the problem's goals (untimed; nothing when warm)."""
+    from collocate.formulations.collocation import build
+    from collocate.formulations.transcription import compiled_family_kernels
+
+    built = build(_problem(name, "trapezoidal", extra), compile_kernels="vm")
+    compiled_family_kernels(built.ocp.model, built.ocp.goal_types)
+
+
+def run_one(name: str, scheme: str, kernels: str = "vm", extra=()) -> dict:
+    """Solve one trial and scheme in this process; the figures of one benchmark row. ``kernels``: the kernel mode
+    (collocate.formulations.transcription.KERNEL_MODES); ``extra``: further ``--set`` overrides of the problem
+    file."""
+    from collocate.api import solve
+
+    problem = _problem(name, scheme, extra)
+    solution = solve(problem, None, verbose=False, compile_kernels=kernels)
     peaks = solution.peak_summary()
     return {"trial": name, "scheme": scheme, "side": problem.affected_side, "status": solution.status,
+            "kernels": solution.transcription.kernels,
             "build_s": solution.build_seconds, "solve_s": solution.solve_seconds,
             "iterations": solution.iterations, "objective": solution.objective,
             "peak_memory_mb": solution.peak_memory_mb,
@@ -97,23 +112,33 @@ def main(argv=None):
     parser.add_argument("--schemes", nargs="+", default=["trapezoidal", "hermite-simpson"])
     parser.add_argument("--trials", default="quick", help="'quick' (3 trials), 'all', or comma-separated names")
     parser.add_argument("--json", action="store_true")
-    parser.add_argument("--compile-kernels", action="store_true",
-                        help="compiled per-point kernels (built once per model, cached; the first build is not timed)")
+    parser.add_argument("--kernels", choices=["auto", "vm", "compiled"], default="auto",
+                        help="kernel mode (default 'auto', the default path: compiled kernels from the model "
+                             "family's cache, filled untimed before the first row of a family; 'vm': the SX VM)")
+    parser.add_argument("--compile-kernels", dest="kernels", action="store_const", const="compiled",
+                        help="the same as --kernels compiled")
     parser.add_argument("--set", action="append", default=[], metavar="FIELD=VALUE", dest="overrides",
                         help="override a field of the problem file for every trial (as `collocate solve --set`)")
-    parser.add_argument("--one", nargs=3, metavar=("TRIAL", "SCHEME", "COMPILE"), help=argparse.SUPPRESS)
+    parser.add_argument("--one", nargs=3, metavar=("TRIAL", "SCHEME", "KERNELS"), help=argparse.SUPPRESS)
+    parser.add_argument("--compile-family", metavar="TRIAL", help=argparse.SUPPRESS)
     args = parser.parse_args(argv)
     if args.one:
-        print(json.dumps(run_one(args.one[0], args.one[1], args.one[2] == "1", args.overrides)))
+        print(json.dumps(run_one(args.one[0], args.one[1], args.one[2], args.overrides)))
+        return
+    if args.compile_family:
+        compile_family(args.compile_family, args.overrides)
         return
     names = QUICK if args.trials == "quick" else list(TRIALS) if args.trials == "all" else args.trials.split(",")
+    sets = [f"--set={o}" for o in args.overrides]
+    if args.kernels != "vm":
+        for name in names:  # untimed: a cold cache compiles each family once (minutes), a warm one loads
+            subprocess.run([sys.executable, __file__, "--compile-family", name, *sets], check=True,
+                           capture_output=True)
     rows = []
     for scheme in args.schemes:
         for name in names:
-            flag = "1" if args.compile_kernels else "0"
-            sets = [f"--set={o}" for o in args.overrides]
-            proc = subprocess.run([sys.executable, __file__, "--one", name, scheme, flag, *sets], capture_output=True,
-                                  text=True)
+            proc = subprocess.run([sys.executable, __file__, "--one", name, scheme, args.kernels, *sets],
+                                  capture_output=True, text=True)
             try:
                 row = json.loads(proc.stdout.strip().splitlines()[-1])
             except (IndexError, json.JSONDecodeError):

@@ -4,6 +4,14 @@ the two solutions, and the ratio of solve times Moco / collocate (issue 7).
 
     python benchmarks/vs_moco.py [--trials rajagopal_walk,opencap_subject4_walking1]
                                  [--schemes trapezoidal hermite-simpson] [--threads 2] [--json] [--workdir DIR]
+                                 [--kernels auto|vm|compiled] [--no-anchor]
+
+collocate solves each row twice: on the default path (``--kernels auto``: the model family's compiled kernels,
+compiled untimed before the row when the cache lacks them) and on CasADi's SX virtual machine (``vm``, the path
+without a C compiler); both ratios are printed. Moco runs with forward finite differences (as MocoTrack sets
+them; its solver's default, central, is 3-4x slower per iteration). The plain MocoTrack anchor
+(``../shared/bench/moco_anchor/moco_track.py``, a same-size Rajagopal problem written as a Moco user would) also
+runs once per scheme, and its time sits in the table beside collocate's Rajagopal row (``ratio_anchor``).
 
 The problem is problems/gupta2022_kam_reduction.yaml without the knee DOFs (OpenSim has no equivalent of
 ``--add-knee-dofs``), without effort factors, without data-relative bounds, on the right stance. Both sides read
@@ -146,25 +154,29 @@ def _ipopt_seconds(log: str) -> float | None:
 
 
 def compare_one(name: str, scheme: str, workdir: Path, threads: int = 2, moco_hessian: str = "limited-memory",
-                moco_sparsity: str | None = None, compile_kernels: bool = False,
+                moco_sparsity: str | None = None, kernels: str = "auto",
                 moco_mode: str = "explicit", moco_limit_s: float | None = None, moco_fd: str = "forward") -> dict:
     """Solve one trial and scheme on both sides; one table row."""
     from collocate.analysis import mechanics
-    from collocate.api import solve
+    from collocate.api import build, solve
     from collocate.conventions import GRAVITY
+    from collocate.formulations.transcription import compiled_family_kernels
     from collocate.problem.file import load_problem
 
     model_path, prep = comparison_model(name, workdir)
     problem = load_problem(_problem_file(name, workdir),
                            problem_overrides(name, scheme, model_path, affected_side(name)))
+    if kernels != "vm":  # untimed: fill the kernel cache for this model family (minutes when cold)
+        built = build(problem, verbose=False, compile_kernels="vm")
+        compiled_family_kernels(built.ocp.model, built.ocp.goal_types)
 
     # --- collocate: its own pipeline (Hermite–Simpson warm-started from trapezoidal, that time included) ---
-    sol = solve(problem, verbose=False, parallel="thread", threads=threads, compile_kernels=compile_kernels,
+    sol = solve(problem, verbose=False, parallel="thread", threads=threads, compile_kernels=kernels,
                 simulated_baseline=False)  # the same one problem on both sides
     setup, tr, build_s = sol.setup, sol.transcription, sol.build_seconds
     vm = None
-    if compile_kernels:  # the same solve on CasADi's SX virtual machine, for the ratio without a C compiler
-        vm = solve(problem, verbose=False, parallel="thread", threads=threads, compile_kernels=False,
+    if kernels != "vm":  # the same solve on CasADi's SX virtual machine, for the ratio without a C compiler
+        vm = solve(problem, verbose=False, parallel="thread", threads=threads, compile_kernels="vm",
                    simulated_baseline=False)
     options = {**problem.solver}
     ocp, model = setup.ocp, setup.model
@@ -228,7 +240,7 @@ def compare_one(name: str, scheme: str, workdir: Path, threads: int = 2, moco_he
     dyn_rows = np.abs(g[:n * sol.times.size])
     row = {"trial": name, "scheme": scheme, "side": problem.affected_side, "intervals": setup.intervals,
            "window_s": [setup.start, setup.end],
-           "collocate": {"status": sol.status, "build_s": build_s, "compiled_kernels": compile_kernels,
+           "collocate": {"status": sol.status, "build_s": build_s, "kernels": tr.kernels,
                          "solve_s": sol.solve_seconds,
                          "iterations": sol.iterations, "objective": sol.objective, "terms": sol.terms,
                          "profile": sol.profile},
@@ -251,6 +263,25 @@ def compare_one(name: str, scheme: str, workdir: Path, threads: int = 2, moco_he
                "contact_model_vertical_grf_rms_pct_bw": contact_rms},
            "comparison_model": {"welded": prep["welded"], "pose_change_m": prep["pose_change_m"]}}
     return row
+
+
+ANCHOR = ROOT.parent / "shared" / "bench" / "moco_anchor" / "moco_track.py"
+
+
+def run_anchor(scheme: str, workdir: Path, threads: int) -> dict:
+    """The plain MocoTrack anchor (its own script, its settings) for ``scheme``: Moco's solve seconds, iterations,
+    objective, and the configuration it used."""
+    out = workdir / "anchor"
+    proc = subprocess.run([sys.executable, "-u", str(ANCHOR), "--scheme", scheme, "--threads", str(threads),
+                           "--out", str(out)], capture_output=True, text=True, cwd=workdir)
+    found = [line for line in proc.stdout.splitlines() if line.startswith("RESULT ")]
+    if not found:
+        return {"scheme": scheme, "error": (proc.stderr.strip().splitlines() or ["no RESULT line"])[-1]}
+    result = json.loads(found[-1][len("RESULT "):])
+    return {"scheme": scheme, "solve_s": result["solve_wall_s"], "iterations": result["iterations"],
+            "objective": result["objective"], "success": result["success"],
+            "configuration": "MocoTrack (moco_anchor/moco_track.py): explicit dynamics, limited-memory Hessian, "
+                             "forward finite differences, default sparsity detection, 19 DOF, 84 x 10 ms"}
 
 
 def _format(row: dict) -> str:
@@ -291,9 +322,11 @@ def main(argv=None):
     parser.add_argument("--moco-limit-s", type=float, default=None,
                         help="ask Moco to stop after this many seconds (its stop file); the row then says it did "
                              "not converge and its ratio is a lower bound")
-    parser.add_argument("--compile-kernels", action="store_true",
-                        help="collocate with compiled per-point kernels (cached; the first build per model takes "
-                             "minutes)")
+    parser.add_argument("--kernels", choices=["auto", "vm", "compiled"], default="auto",
+                        help="collocate's kernel mode (default 'auto', the default path; the cache is filled untimed "
+                             "first); unless 'vm', every row also has the SX-VM solve (ratio_vm)")
+    parser.add_argument("--no-anchor", action="store_true",
+                        help="skip the plain MocoTrack anchor (../shared/bench/moco_anchor/moco_track.py)")
     parser.add_argument("--json", action="store_true")
     args = parser.parse_args(argv)
     workdir = Path(args.workdir or tempfile.mkdtemp(prefix="vs_moco_"))
@@ -305,7 +338,7 @@ def main(argv=None):
         for name in args.trials.split(","):
             try:
                 row = compare_one(name, scheme, workdir, args.threads, args.moco_hessian,
-                                  args.moco_sparsity, args.compile_kernels, args.moco_dynamics_mode,
+                                  args.moco_sparsity, args.kernels, args.moco_dynamics_mode,
                                   args.moco_limit_s, args.moco_fd)
             except Exception as exc:  # one failed comparison does not hide the others
                 row = {"trial": name, "scheme": scheme, "error": f"{type(exc).__name__}: {str(exc)[-500:]}"}
@@ -313,13 +346,29 @@ def main(argv=None):
             (workdir / f"{name}.{scheme}.row.json").write_text(json.dumps(row, indent=2))
             if not args.json:
                 print(_format(row), flush=True)
+    anchors = {}
+    if not args.no_anchor and ANCHOR.is_file():
+        for scheme in args.schemes:  # one at a time, after collocate's rows: nothing else running
+            anchors[scheme] = anchor = run_anchor(scheme, workdir, args.threads)
+            raj = next((r for r in rows if r["scheme"] == scheme and r["trial"] == "rajagopal_walk"
+                        and "collocate" in r), None)
+            if raj is not None and "solve_s" in anchor:
+                anchor["ratio_anchor"] = anchor["solve_s"] / raj["collocate"]["solve_s"]
+                if "collocate_vm" in raj:
+                    anchor["ratio_anchor_vm"] = anchor["solve_s"] / raj["collocate_vm"]["solve_s"]
+            if not args.json:
+                print(f"anchor (plain MocoTrack, Rajagopal) {scheme:<16} " + (
+                    f"solve {anchor['solve_s']:6.1f} s  it {anchor['iterations']}  J {anchor['objective']:.5g}"
+                    + (f"  ratio to collocate's Rajagopal row {anchor['ratio_anchor']:.1f}"
+                       + (f" (SX VM {anchor['ratio_anchor_vm']:.1f})" if "ratio_anchor_vm" in anchor else "")
+                       if "ratio_anchor" in anchor else "") if "solve_s" in anchor else anchor["error"]), flush=True)
     ratios = {s: statistics.median([r["ratio"] for r in rows if r["scheme"] == s and "ratio" in r] or [float("nan")])
               for s in args.schemes}
     ratios_vm = {s: statistics.median([r["ratio_vm"] for r in rows if r["scheme"] == s and "ratio_vm" in r])
                  for s in args.schemes if any("ratio_vm" in r and r["scheme"] == s for r in rows)}
     if args.json:
         print(json.dumps({"trials": rows, "median_ratio": ratios,
-                          **({"median_ratio_vm": ratios_vm} if ratios_vm else {})}, indent=2))
+                          **({"median_ratio_vm": ratios_vm} if ratios_vm else {}), "anchor": anchors}, indent=2))
     else:
         print("median ratio Moco/collocate: " + ", ".join(f"{s} {v:.1f}" for s, v in ratios.items()))
         if ratios_vm:

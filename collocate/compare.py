@@ -137,7 +137,7 @@ def _check_folders(out: Path, names, realized: bool, overwrite: bool) -> None:
 
 
 def compare(files, output_dir, overrides=(), *, reference=None, reference_offset_s: float | None = None,
-            compile_kernels: bool = False, overwrite: bool = False, threads: int | None = None,
+            compile_kernels: bool | str | None = None, overwrite: bool = False, threads: int | None = None,
             realized: bool = True, verbose: bool = True) -> Compared:
     """Solve each problem file into ``output_dir/<formulation>/``, then write compare.json and compare.html there
     (see the module docstring). ``reference``: an OpenSim solution folder (IKData/, IDData/, GRFData/) added as a

@@ -2,9 +2,14 @@
 
 from __future__ import annotations
 
+import os
 from pathlib import Path
 
 import pytest
+
+# the tests solve many small problems on many models: no background kernel builds (tests/test_family_kernels.py
+# checks that mode with its own cache folder)
+os.environ.setdefault("COLLOCATE_KERNELS", "vm")
 
 ROOT = Path(__file__).resolve().parents[1]
 MODELS = ROOT / "models"

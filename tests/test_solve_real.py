@@ -239,6 +239,26 @@ def test_independent_mujoco_check_at_mesh_points(fixture, request):
     assert mesh["pelvis_force_rms_n"] <= 1.0 and mesh["pelvis_moment_rms_nm"] <= 1.0
 
 
+def test_condensed_hermite_simpson_optimum_is_the_separated_forms(rcnl_kam_hs):
+    """The default (condensed) Hermite–Simpson NLP and the separated form, which keeps the midpoint q, u, e as
+    variables with their interpolation rows as constraints, pose the same problem: started at the condensed
+    optimum, Ipopt on the separated NLP stops within a few iterations at the same objective."""
+    from dataclasses import replace
+
+    from collocate.formulations.collocation import _guess_vector
+    from collocate.formulations.ipopt import run_ipopt
+    from collocate.formulations.schemes import HermiteSimpson
+    from collocate.formulations.transcription import transcribe
+
+    solution = rcnl_kam_hs[0]
+    separated = transcribe(replace(solution.setup.ocp, scheme=HermiteSimpson(condensed=False)), compile_kernels="vm")
+    assert separated.x0.size > solution.transcription.x0.size
+    separated.x0 = _guess_vector(separated, {"q": solution.q, "u": solution.u, "a": solution.a, "e": solution.e})
+    result = run_ipopt(separated, {"print_level": 0, "sb": "yes", "mu_init": 1e-6, "warm_start_init_point": "yes"})
+    assert result.success and result.iterations <= 10
+    assert result.objective == pytest.approx(solution.objective, rel=1e-5)
+
+
 def test_hermite_simpson_midpoint_residuals_are_smaller(rcnl_kam, rcnl_kam_hs):
     trap = rcnl_kam[1]["consistency"]["midpoint"]
     hs = rcnl_kam_hs[1]["consistency"]["midpoint"]

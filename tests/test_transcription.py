@@ -19,11 +19,13 @@ def test_quadrature_is_exact_up_to_the_scheme_degree(name, degree):
 
 
 def _defect_values(name, q_of_t, u_of_t, a_of_t, n=2, na=1):
-    t = scheme(name).collocation_times(0.0, 0.5, 5)
+    """The scaled defects of scheme ``name`` (or a Scheme) at the motion's values at every collocation point."""
+    the_scheme = scheme(name) if isinstance(name, str) else name
+    t = the_scheme.collocation_times(0.0, 0.5, 5)
     X = np.vstack([q_of_t(t), u_of_t(t), a_of_t(t), np.zeros((na, t.size))])
     scale = np.concatenate([np.ones(n), 2 * np.ones(n), 3 * np.ones(n), np.ones(na)])
     Xs = ca.MX.sym("X", X.shape[0], X.shape[1])
-    parts, names = scheme(name).defects(Xs, scale, n, na, t)
+    parts, names = the_scheme.defects(Xs, scale, n, na, t)
     values = ca.Function("d", [Xs], [ca.vertcat(*parts)])(X / scale[:, None])
     assert len(names) == values.numel()
     return np.array(values).ravel()
@@ -41,11 +43,42 @@ def test_trapezoidal_defects_vanish_for_quadratic_motion():
 
 
 def test_hermite_simpson_defects_vanish_for_cubic_motion():
+    """In the separated form (the midpoint rows are constraints; the condensed form builds them in)."""
+    from collocate.formulations.schemes import HermiteSimpson
+
+    separated = HermiteSimpson(condensed=False)
     q = lambda t: np.vstack([t**3 - t, 2 * t**3 + t**2])  # noqa: E731
     u = lambda t: np.vstack([3 * t**2 - 1, 6 * t**2 + 2 * t])  # noqa: E731
     a = lambda t: np.vstack([6 * t, 12 * t + 2])  # noqa: E731
+    assert np.max(np.abs(_defect_values(separated, q, u, a))) < 1e-12
     assert np.max(np.abs(_defect_values("hermite-simpson", q, u, a))) < 1e-12
     q4 = lambda t: np.vstack([t**4, t**4])  # noqa: E731
     u4 = lambda t: np.vstack([4 * t**3, 4 * t**3])  # noqa: E731
     a4 = lambda t: np.vstack([12 * t**2, 12 * t**2])  # noqa: E731
-    assert np.max(np.abs(_defect_values("hermite-simpson", q4, u4, a4))) > 1e-5
+    assert np.max(np.abs(_defect_values(separated, q4, u4, a4))) > 1e-5
+
+
+def test_condensed_hermite_simpson_reduction_satisfies_the_separated_midpoint_rows():
+    """The reduction P (scipy, written from the interpolation formulas) and the separated form's midpoint rows
+    (CasADi, written from the same formulas separately) agree: at any kept variables r, the points P·r make every
+    midpoint row vanish, and P reproduces a cubic motion's midpoint q, u exactly."""
+    from collocate.formulations.schemes import HermiteSimpson
+
+    n, na = 2, 1
+    t = scheme("hermite-simpson").collocation_times(0.0, 0.5, 5)
+    scale = np.concatenate([np.ones(n), 2 * np.ones(n), 3 * np.ones(n), np.ones(na)])
+    keep, P = HermiteSimpson().reduction(n, na, t, scale)
+    nx = 3 * n + na
+    Xs = ca.MX.sym("X", nx, t.size)
+    parts, names = HermiteSimpson(condensed=False).defects(Xs, scale, n, na, t)
+    rows = [i for i, name in enumerate(names) if name.startswith("midpoint")]
+    separated = ca.Function("d", [Xs], [ca.vertcat(*parts)])
+    r = np.random.default_rng(4).normal(size=keep.size)
+    values = np.array(separated((P @ r).reshape(t.size, nx).T)).ravel()
+    assert len(rows) == (2 * n + na) * 5 and np.max(np.abs(values[rows])) < 1e-12
+    assert np.max(np.abs(values)) > 1e-3  # the Simpson defects are constraints, not identities
+    q = np.vstack([t**3 - t, 2 * t**3 + t**2])
+    u = np.vstack([3 * t**2 - 1, 6 * t**2 + 2 * t])
+    a = np.vstack([6 * t, 12 * t + 2])
+    X = (np.vstack([q, u, a, np.zeros((na, t.size))]) / scale[:, None]).T.ravel()
+    np.testing.assert_allclose(P @ X[keep], X, atol=1e-12)

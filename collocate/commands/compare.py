@@ -6,6 +6,7 @@ from __future__ import annotations
 
 from ..compare import compare
 from ..formulations.collocation import DEFAULT_THREADS
+from .kernel_option import add_kernel_option
 
 
 def add_arguments(parser):
@@ -24,9 +25,7 @@ def add_arguments(parser):
                              "cycle's heel strike when its files start at 0, else 0)")
     parser.add_argument("--no-realized", action="store_true",
                         help="skip inverse_realized (tracking the inverse design with the collocation formulation)")
-    parser.add_argument("--compile-kernels", action="store_true",
-                        help="evaluate the per-point and per-frame kernels as compiled C (built once per model, "
-                             "cached in $COLLOCATE_CACHE or ~/.cache/collocate)")
+    add_kernel_option(parser)
     parser.add_argument("--overwrite", action="store_true",
                         help="replace the outputs of an earlier compare in the output folder (default: refuse)")
     parser.add_argument("--threads", type=int, default=None,
@@ -36,7 +35,7 @@ def add_arguments(parser):
 
 def run(args) -> int:
     result = compare(args.problems, args.output, args.overrides, reference=args.reference,
-                     reference_offset_s=args.reference_offset_s, compile_kernels=args.compile_kernels,
+                     reference_offset_s=args.reference_offset_s, compile_kernels=args.kernels,
                      overwrite=args.overwrite, threads=args.threads, realized=not args.no_realized,
                      verbose=not args.quiet)
     print(result.table)

@@ -7,6 +7,7 @@ from pathlib import Path
 
 from ..api import build
 from ..formulations.collocation import DEFAULT_THREADS
+from .kernel_option import add_kernel_option
 from ..formulations.solution import check_output_folder
 from ..problem.file import load_problem
 
@@ -27,9 +28,7 @@ def add_arguments(parser):
     parser.add_argument("--no-simulated-baseline", action="store_true",
                         help="skip the simulated baseline (the same problem without the design's knee penalties, "
                              "solved by default so that changes are also reported against the same model and mesh)")
-    parser.add_argument("--compile-kernels", action="store_true",
-                        help="evaluate the per-point derivative kernels as compiled C (built once per model with "
-                             "the C compiler, minutes; cached in $COLLOCATE_CACHE or ~/.cache/collocate)")
+    add_kernel_option(parser)
     parser.add_argument("--profile", action="store_true",
                         help="print where the time went: build stages, function evaluations by kind, linear algebra, "
                              "per iteration (also in summary.json under 'profile')")
@@ -44,7 +43,7 @@ def run(args) -> int:
     check_output_folder(out, args.overwrite)  # before the build: refuse at once
     threads = args.threads or DEFAULT_THREADS
     built = build(problem, parallel="thread" if threads > 1 else "serial", threads=threads,
-                  compile_kernels=args.compile_kernels, verbose=not args.quiet)
+                  compile_kernels=args.kernels, verbose=not args.quiet)
     solution = built.solve(out, verbose=False, ipopt_output=args.verbose, progress=None if not args.quiet else False,
                            overwrite=args.overwrite, profile=args.profile,
                            simulated_baseline=not args.no_simulated_baseline)

@@ -71,7 +71,7 @@ class CollocationProblem:
     trial_residuals: dict = field(default_factory=dict)  # consistency.trial_residuals of the trial over the window
     parallel: str = "thread"
     threads: int = DEFAULT_THREADS
-    compile_kernels: bool = False
+    compile_kernels: bool | str | None = None  # transcription.kernel_mode
     warnings: list = field(default_factory=list)  # why a result may not be trusted (trial data, filter transient)
 
     @property
@@ -236,10 +236,12 @@ class CollocationProblem:
 
 
 def build(problem: Problem, *, parallel: str = "thread", threads: int = DEFAULT_THREADS,
-          compile_kernels: bool = False, verbose: bool = False) -> CollocationProblem:
+          compile_kernels: bool | str | None = None, verbose: bool = False) -> CollocationProblem:
     """Resolve ``problem`` against its model and trial and transcribe it (see the module docstring).
-    ``parallel``/``threads``: how the per-point kernels are mapped over the points; ``compile_kernels``: evaluate
-    them as compiled C, built once per model and cached (:mod:`collocate.model.kernels`); ``verbose``: print
+    ``parallel``/``threads``: how the per-point kernels are mapped over the points; ``compile_kernels``: how the
+    per-point derivative kernels are evaluated (:func:`~collocate.formulations.transcription.kernel_mode`: True,
+    False or 'auto', 'vm', 'compiled'; default ``$COLLOCATE_KERNELS`` or 'auto', compiled C when the model family's
+    kernels are cached, else the SX VM while they are built in the background); ``verbose``: print
     :meth:`CollocationProblem.describe`."""
     t0 = time.perf_counter()
     model = load_problem_model(problem)
@@ -393,6 +395,5 @@ def _trapezoidal_warm_start(built: CollocationProblem, ocp: TrackingOCP, tr: Tra
 def _guess_vector(tr: Transcription, values: dict) -> np.ndarray:
     """The scaled NLP point of ``values`` (q, u, a, e: points × n, SI), clipped to the variable bounds."""
     x0 = np.hstack([np.asarray(values[name], float) for name in ("q", "u", "a", "e")]) / tr.scale
-    shape = (tr.times.size, -1)
-    return np.clip(x0, tr.lbx.reshape(shape), tr.ubx.reshape(shape)).ravel()
+    return np.clip(tr.reduce(x0), tr.lbx, tr.ubx)
 

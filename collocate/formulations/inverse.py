@@ -378,8 +378,8 @@ def _check_model(problem: Problem, model: Model) -> None:
                             "(trunk orientation and foot paths)")
 
 
-def build(problem: Problem, verbose: bool = True, compile_kernels: bool = False, threads: int | None = None,
-          **_ignored) -> InverseProblem:
+def build(problem: Problem, verbose: bool = True, compile_kernels: bool | str | None = False,
+          threads: int | None = None, **_ignored) -> InverseProblem:
     """Load, resolve and check the problem; fit the trial's curves over the cycle; build the residual function
     (``compile_kernels``: as compiled C, :mod:`collocate.model.kernels`: ~20 s once per model, then cached; ~5×
     faster evaluations). ``threads``: over the frames (default: the cores, at most 4). Options of the collocation
@@ -414,7 +414,7 @@ def build(problem: Problem, verbose: bool = True, compile_kernels: bool = False,
     coefficients = np.vstack([basis.fit(times, q).T, basis.fit(times, data, fit_weights).T])
     t1 = time.perf_counter()
     symbolic, frame_quantities, rows = _frame_function(model, problem, feet, varied)
-    frame_function = compiled(symbolic) if compile_kernels else symbolic
+    frame_function = compiled(symbolic) if compile_kernels in (True, "compiled") else symbolic
     built = InverseProblem(problem, model, trial, start, end, times, basis, curves, coefficients, loaded, cop_height,
                            {}, {}, _stance_in_cycle(problem, trial, start, end),
                            walking_surface_velocity(problem, model, trial, _with_lead_in(trial, start, end)),

@@ -93,7 +93,8 @@ def progress_line(label: str, stream=None):
 
 def run_ipopt(tr, options: dict | None = None, log_file: str | os.PathLike | None = None,
               print_time: bool = False, progress=None) -> IpoptResult:
-    """Solve the transcribed NLP ``tr`` with Ipopt (exact Hessian by default). With a ``log_file`` the full Ipopt
+    """Solve the transcribed NLP ``tr`` with Ipopt (exact Hessian by default; :data:`IPOPT_DEFAULTS`, then the
+    transcription's own ``ipopt_options`` if it has any, then ``options``). With a ``log_file`` the full Ipopt
     log, timing statistics included, is written there and read back into ``IpoptResult.timing``. ``progress``:
     ``report(iteration, objective, infeasibility, elapsed_s)`` called after every iteration (e.g.
     :func:`progress_line`)."""
@@ -101,7 +102,7 @@ def run_ipopt(tr, options: dict | None = None, log_file: str | os.PathLike | Non
     # BLAS thread made the RCNL trapezoidal solve 1.40 s instead of 1.62-1.87 s. Set before the first Ipopt of
     # the process (OpenBLAS reads it when it loads); an explicit OPENBLAS_NUM_THREADS wins.
     os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
-    ipopt = {**IPOPT_DEFAULTS, **(options or {})}
+    ipopt = {**IPOPT_DEFAULTS, **getattr(tr, "ipopt_options", {}), **(options or {})}
     if ipopt.get("print_level") == 0:
         ipopt.setdefault("sb", "yes")  # no Ipopt banner on a quiet terminal (the log file keeps its header)
     if log_file is not None:

@@ -6,8 +6,13 @@ Hermite–Simpson warm start all ask the scheme; none repeats its formulas.
 Per interval of length h between mesh points k and k+1 (midpoint m for Hermite–Simpson):
 
 * trapezoidal: (q₊ − q)/h = (u + u₊)/2, (u₊ − u)/h = (a + a₊)/2; cost by the trapezoidal rule;
-* Hermite–Simpson (separated form): q_m = (q + q₊)/2 + h/8·(u − u₊), u_m = (u + u₊)/2 + h/8·(a − a₊),
-  (q₊ − q)/h = (u + 4u_m + u₊)/6, (u₊ − u)/h = (a + 4a_m + a₊)/6, e_m = (e + e₊)/2; cost by Simpson's rule.
+* Hermite–Simpson: q_m = (q + q₊)/2 + h/8·(u − u₊), u_m = (u + u₊)/2 + h/8·(a − a₊), e_m = (e + e₊)/2,
+  (q₊ − q)/h = (u + 4u_m + u₊)/6, (u₊ − u)/h = (a + 4a_m + a₊)/6; cost by Simpson's rule. The first three
+  are linear, so by default they are not constraints: the midpoint q, u and e are those expressions of the mesh
+  variables (:meth:`Scheme.reduction`; "condensed"), and a_m is the midpoint's only variable. The NLP is then
+  40 % smaller and its KKT factorization 2.8× faster (RCNL, 76 intervals: 144 against 402 ms), with the same
+  optimum. ``HermiteSimpson(condensed=False)`` keeps them as constraints (the separated form; midpoint boxes on
+  q, u and e then hold too).
 
 Times in s; q in rad/m, u = q̇, a = q̈, e excitations. Defects are divided by the u and a scales (per coordinate).
 """
@@ -16,6 +21,7 @@ from __future__ import annotations
 
 import casadi as ca
 import numpy as np
+import scipy.sparse as sp
 
 
 def hermite_midpoint(x0, x1, d0, d1, h):
@@ -38,6 +44,8 @@ class Scheme:
 
     name: str = ""
     points_per_interval: int = 1  # collocation points per mesh interval, the interval's end excluded
+    #: Ipopt options that suit this scheme's KKT systems (read-only; a problem file's ``solver.ipopt`` wins)
+    ipopt_options: dict = {}
 
     def collocation_times(self, start: float, end: float, intervals: int) -> np.ndarray:
         """Times (s) of the collocation points over [start, end] with ``intervals`` equal mesh intervals."""
@@ -56,6 +64,12 @@ class Scheme:
         (one column [q, u, a, e]/scale per collocation point) and the per-point ``scale`` (nx,)."""
         raise NotImplementedError
 
+    def reduction(self, n: int, na: int, times: np.ndarray, scale: np.ndarray):
+        """None, or (keep, P) when some point variables are linear functions of the others: the NLP's variables
+        are the scaled point variables at indices ``keep`` (of the point-major vector [q, u, a, e]/scale per
+        point), and ``P`` (scipy sparse, all × kept) gives every point variable from them."""
+        return None
+
     def __repr__(self) -> str:
         return f"{type(self).__name__}()"
 
@@ -71,6 +85,9 @@ class Trapezoidal(Scheme):
 
     name = "trapezoidal"
     points_per_interval = 1
+    #: MUMPS with AMD ordering: its KKT solves 15-26 % faster than with MUMPS's automatic choice on three of four
+    #: shared trials, same iterations and optimum (docs/benchmarks.md, issue 21)
+    ipopt_options = {"mumps_pivot_order": 0}
 
     def quadrature_weights(self, times):
         w = np.zeros(times.size)
@@ -90,10 +107,53 @@ class Trapezoidal(Scheme):
 
 
 class HermiteSimpson(Scheme):
-    """Hermite–Simpson collocation (separated form): mesh points and interval midpoints, fourth order."""
+    """Hermite–Simpson collocation: mesh points and interval midpoints, fourth order; ``condensed`` (default):
+    the midpoint q, u and e are the Hermite and linear interpolants of the mesh variables (:meth:`reduction`),
+    not variables; else the separated form."""
 
     name = "hermite-simpson"
     points_per_interval = 2
+
+    def __init__(self, condensed: bool = True):
+        self.condensed = condensed
+
+    def __repr__(self) -> str:
+        return f"HermiteSimpson(condensed={self.condensed})"
+
+    def reduction(self, n, na, times, scale):
+        if not self.condensed:
+            return None
+        nx, M = 3 * n + na, times.size
+        K = (M - 1) // 2
+        h = times[2::2] - times[:-2:2]
+        s_q, s_u, s_a = scale[:n], scale[n:2 * n], scale[2 * n:3 * n]
+        index = np.arange(nx * M).reshape(M, nx)  # index[point, variable]
+        q, u, a, e = (slice(0, n), slice(n, 2 * n), slice(2 * n, 3 * n), slice(3 * n, nx))
+        midpoint = np.zeros((M, nx), bool)
+        midpoint[1::2, q] = midpoint[1::2, u] = midpoint[1::2, e] = True
+        keep = index[~midpoint]
+        column = np.full(nx * M, -1)
+        column[keep] = np.arange(keep.size)
+        rows, cols, vals = [keep], [np.arange(keep.size)], [np.ones(keep.size)]
+
+        def add(target, source, weight):  # target (scaled) += weight (per coordinate) × source (scaled)
+            rows.append(target.ravel())
+            cols.append(column[source].ravel())
+            vals.append(np.broadcast_to(weight, target.shape).ravel())
+
+        for k in range(K):
+            i0, im, i1 = 2 * k, 2 * k + 1, 2 * k + 2
+            for block, slope, s_x, s_d in ((q, u, s_q, s_u), (u, a, s_u, s_a)):  # Hermite midpoints
+                target = index[im, block]
+                add(target, index[i0, block], 0.5)
+                add(target, index[i1, block], 0.5)
+                add(target, index[i0, slope], h[k] / 8 * s_d / s_x)
+                add(target, index[i1, slope], -h[k] / 8 * s_d / s_x)
+            add(index[im, e], index[i0, e], 0.5 * np.ones(na))  # linear excitation
+            add(index[im, e], index[i1, e], 0.5 * np.ones(na))
+        P = sp.csc_matrix((np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))),
+                          shape=(nx * M, keep.size))
+        return keep, P
 
     def quadrature_weights(self, times):
         w = np.zeros(times.size)
@@ -119,6 +179,8 @@ class HermiteSimpson(Scheme):
         mid_e = E[:, km] - (E[:, k0] + E[:, k1]) / 2
         parts = [mid_q, mid_u, dq, du, mid_e]
         labels = ["midpoint_q", "midpoint_u", "defect_q", "defect_u", "midpoint_e"]
+        if self.condensed:  # the midpoint rows hold by construction (reduction)
+            parts, labels = parts[2:4], labels[2:4]
         names = [f"{lab}[{i}]@{k}" for lab, p in zip(labels, parts) for k in range(K) for i in range(p.shape[0])]
         return [ca.vec(p) for p in parts], names
 

@@ -97,7 +97,7 @@ def _power_series(c, t, order: int, truncated: bool = False):
     derivative of t^j of the same order j is then j!·step)."""
     out = 0
     for j in range(order, 4):
-        if c[j] == 0.0:
+        if not isinstance(c[j], ca.SX) and c[j] == 0.0:
             continue
         factor = float(math.perm(j, order))
         if j > order:

@@ -30,6 +30,22 @@ _FREE, _BALL, _SLIDE, _HINGE = (int(mujoco.mjtJoint.mjJNT_FREE), int(mujoco.mjtJ
 _ZERO3 = ca.DM.zeros(3, 1)
 
 
+def _column(values):
+    """A constant of the model as a CasADi column: numbers (cleaned of round-off) or, in a model family's
+    symbolic twin (:mod:`collocate.model.family`), SX kernel parameters."""
+    return values if isinstance(values, ca.SX) else ca.DM(clean(values))
+
+
+def _scalar(value):
+    """A scalar constant of the model: a float, or an SX kernel parameter in a symbolic twin."""
+    return value if isinstance(value, ca.SX) else float(value)
+
+
+def _is_zero(values) -> bool:
+    """True for a structurally zero constant (numbers all 0, or an SX with only structural zeros)."""
+    return bool(values.is_zero()) if isinstance(values, (ca.SX, ca.DM)) else not np.any(values)
+
+
 @dataclass
 class TreePass:
     """Per-body world quantities of one forward pass (lists indexed by body id; body 0 is the world).
@@ -70,7 +86,7 @@ def forward_pass(mj: mujoco.MjModel, qpos, qvel=None, qacc=None, gravity: bool =
     for b in range(1, nbody):
         parent = int(mj.body_parentid[b])
         Rb = ca.mtimes(R[parent], ca.DM(quat_to_mat(mj.body_quat[b])))
-        pb = p[parent] + ca.mtimes(R[parent], ca.DM(clean(mj.body_pos[b])))
+        pb = p[parent] + ca.mtimes(R[parent], _column(mj.body_pos[b]))
         # per joint: [(dof id, angular axis or column of the final rotation, linear axis, world-fixed, anchor)]
         groups = []
         for j in range(int(mj.body_jntadr[b]), int(mj.body_jntadr[b]) + int(mj.body_jntnum[b])):
@@ -110,19 +126,20 @@ def _apply_joint(mj, j, Rb, pb, qpos):
     jtype = int(mj.jnt_type[j])
     qa, da = int(mj.jnt_qposadr[j]), int(mj.jnt_dofadr[j])
     axis = clean(mj.jnt_axis[j])
-    anchor = pb + ca.mtimes(Rb, ca.DM(clean(mj.jnt_pos[j])))
+    jnt_pos = _column(mj.jnt_pos[j])
+    anchor = pb + ca.mtimes(Rb, jnt_pos)
     if jtype == _HINGE:
         axis_w = ca.mtimes(Rb, ca.DM(axis))
-        Rb = ca.mtimes(Rb, axis_angle_sx(axis, qpos[qa] - float(mj.qpos0[qa])))
-        pb = anchor - ca.mtimes(Rb, ca.DM(clean(mj.jnt_pos[j])))
+        Rb = ca.mtimes(Rb, axis_angle_sx(axis, qpos[qa] - _scalar(mj.qpos0[qa])))
+        pb = anchor - ca.mtimes(Rb, jnt_pos)
         return Rb, pb, [(da, axis_w, ca.cross(anchor, axis_w), False, anchor)]
     if jtype == _SLIDE:
         axis_w = ca.mtimes(Rb, ca.DM(axis))
-        pb = pb + axis_w * (qpos[qa] - float(mj.qpos0[qa]))
+        pb = pb + axis_w * (qpos[qa] - _scalar(mj.qpos0[qa]))
         return Rb, pb, [(da, _ZERO3, axis_w, False, anchor)]
     if jtype == _BALL:
         Rb = ca.mtimes(Rb, quat_to_mat_sx(qpos[qa:qa + 4]))
-        pb = anchor - ca.mtimes(Rb, ca.DM(clean(mj.jnt_pos[j])))
+        pb = anchor - ca.mtimes(Rb, jnt_pos)
         return Rb, pb, [(da + i, i, None, False, anchor) for i in range(3)]
     # free joint: position and orientation in the world frame
     pb = qpos[qa:qa + 3]
@@ -148,9 +165,10 @@ def _resolve_dof(Rb, d, axis_w, axis_v, fixed, anchor):
 
 
 def body_inertia(mj: mujoco.MjModel, b: int):
-    """Mass (kg), centre of mass in the body frame (m), inertia rotation and principal moments (kg·m²)."""
-    return (float(mj.body_mass[b]), clean(mj.body_ipos[b]), quat_to_mat(mj.body_iquat[b]),
-            clean(mj.body_inertia[b]))
+    """Mass (kg), centre of mass in the body frame (m), inertia rotation and principal moments (kg·m²); the
+    mass, centre and moments as SX in a symbolic twin."""
+    return (_scalar(mj.body_mass[b]), _column(mj.body_ipos[b]), quat_to_mat(mj.body_iquat[b]),
+            _column(mj.body_inertia[b]))
 
 
 def inverse_dynamics(mj: mujoco.MjModel, qpos, qvel, qacc, external=None):
@@ -183,16 +201,16 @@ def inverse_dynamics(mj: mujoco.MjModel, qpos, qvel, qacc, external=None):
 def _body_wrench(mj, b, tp: TreePass):
     """Spatial force (about the world origin, world frame) needed to give body ``b`` its acceleration."""
     mass, ipos, irot, inertia = body_inertia(mj, b)
-    if mass == 0 and not inertia.any():
+    if _is_zero(mass) and _is_zero(inertia):
         return _ZERO3, _ZERO3
     R, w, al = tp.R[b], tp.omega[b], tp.alpha[b]
-    c = tp.p[b] + ca.mtimes(R, ca.DM(ipos))
+    c = tp.p[b] + ca.mtimes(R, ipos)
     v_c = tp.v0[b] + ca.cross(w, c)
     a_c = tp.a0[b] + ca.cross(al, c) + ca.cross(w, v_c)
     force = mass * a_c
     Ri = ca.mtimes(R, ca.DM(irot))
     w_i, al_i = ca.mtimes(Ri.T, w), ca.mtimes(Ri.T, al)
-    inertia_i = ca.DM(inertia)
+    inertia_i = inertia
     moment_c = ca.mtimes(Ri, inertia_i * al_i + ca.cross(w_i, inertia_i * w_i))
     return moment_c + ca.cross(c, force), force
 

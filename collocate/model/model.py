@@ -226,7 +226,7 @@ class Model:
         ``v_floor`` (3,): velocity of the floor surface (m/s, ground frame; a treadmill belt, else zeros).
         """
         q, qd, qdd, v_floor = self._symbols_with_floor()
-        tau = self._point_dynamics(q, qd, qdd, v_floor)[0]
+        tau = self.point_dynamics(q, qd, qdd, v_floor)[0]
         return ca.Function("dynamics_residual", [q, qd, qdd, v_floor], [tau], ["q", "qd", "qdd", "v_floor"],
                            ["tau"])
 
@@ -239,7 +239,7 @@ class Model:
         :attr:`sphere_positions` for the model's own), so that one function serves every calibration."""
         q, qd, qdd, v_floor = self._symbols_with_floor()
         spheres = ca.SX.sym("spheres", 3, len(self.contact_spheres))
-        outputs = ca.cse(list(self._point_dynamics(q, qd, qdd, v_floor, spheres)))  # shared subexpressions once
+        outputs = ca.cse(list(self.point_dynamics(q, qd, qdd, v_floor, spheres)))  # shared subexpressions once
         return ca.Function("point_dynamics", [q, qd, qdd, v_floor, spheres], outputs,
                            ["q", "qd", "qdd", "v_floor", "spheres"],
                            ["tau", "foot_force", "foot_moment"])
@@ -263,7 +263,8 @@ class Model:
         return tuple("right" if s.body.endswith("_r") else "left" if s.body.endswith("_l") else None
                      for s in self.contact_spheres)
 
-    def _point_dynamics(self, q, qd, qdd, v_floor, spheres=None):
+    def point_dynamics(self, q, qd, qdd, v_floor, spheres=None):
+        """The expressions of :attr:`point_dynamics_function` (tau, foot_force, foot_moment) at SX arguments."""
         qpos, qvel, qacc = self.expand(q, qd, qdd)
         tp = dynamics.forward_pass(self._mj, qpos, qvel, qacc)
         loads = self.contact_loads(tp, v_floor, spheres)
