@@ -142,10 +142,13 @@ def _problem_file(name: str, workdir: Path) -> Path:
 
 
 def _unscaled_bounds(tr):
+    """Per point and variable (points × nx, SI), the NLP's boxes; NaN where a point variable is not an NLP
+    variable (condensed Hermite–Simpson midpoints)."""
     nx = tr.scale.size
-    lo = tr.lbx.reshape(-1, nx) * tr.scale
-    hi = tr.ubx.reshape(-1, nx) * tr.scale
-    return lo, hi
+    lo, hi = (np.full(tr.times.size * nx, np.nan) for _ in range(2))
+    index = np.arange(lo.size) if tr.keep is None else tr.keep
+    lo[index], hi[index] = tr.lbx, tr.ubx
+    return lo.reshape(-1, nx) * tr.scale, hi.reshape(-1, nx) * tr.scale
 
 
 def _ipopt_seconds(log: str) -> float | None:
@@ -189,7 +192,7 @@ def compare_one(name: str, scheme: str, workdir: Path, threads: int = 2, moco_he
     lo, hi = _unscaled_bounds(tr)
     constant = all(np.ptp(b[:, :2 * n], axis=0).max() < 1e-12 for b in (lo, hi))
     assert constant, "collocate's state bounds vary in time: Moco's cannot"
-    a_bounds = [float(lo[:, 2 * n:3 * n].min()), float(hi[:, 2 * n:3 * n].max())]
+    a_bounds = [float(np.nanmin(lo[:, 2 * n:3 * n])), float(np.nanmax(hi[:, 2 * n:3 * n]))]
     effort = ocp.goal("effort").parameters(ocp.goal_context)
     weight_q, weight_u = np.split(ocp.goal("tracking").parameters(ocp.goal_context), 2)
     w_e = float(effort.max())
@@ -231,7 +234,7 @@ def compare_one(name: str, scheme: str, workdir: Path, threads: int = 2, moco_he
     moco_motion = mechanics.motion_from_states(model, sol.times, mq, mu, problem.affected_side)
     contact_rms = float(100 * np.sqrt(np.mean([(theirs[s][mesh] - moco_motion.feet[s].force[mesh, 1]) ** 2
                                                for s in ("right", "left")])) / body_weight)
-    x_moco = (np.hstack([mq, mu, ma, np.clip(me, -1, 1)]) / tr.scale).ravel()
+    x_moco = tr.reduce(np.hstack([mq, mu, ma, np.clip(me, -1, 1)]) / tr.scale)
     terms_m = {k: float(v) for k, v in tr.cost_terms(x=x_moco).items()}
     tracking_m, effort_m = terms_m["tracking"], terms_m["effort"]
     import casadi as ca
