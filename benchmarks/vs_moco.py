@@ -190,7 +190,8 @@ def compare_one(name: str, scheme: str, workdir: Path, threads: int = 2, moco_he
     grid[-1] = setup.end
     q_ref, u_ref, a_ref = ocp.reference(grid)
     lo, hi = _unscaled_bounds(tr)
-    constant = all(np.ptp(b[:, :2 * n], axis=0).max() < 1e-12 for b in (lo, hi))
+    constant = all(np.nanmax(np.nanmax(b[:, :2 * n], axis=0) - np.nanmin(b[:, :2 * n], axis=0)) < 1e-12
+                   for b in (lo, hi))
     assert constant, "collocate's state bounds vary in time: Moco's cannot"
     a_bounds = [float(np.nanmin(lo[:, 2 * n:3 * n])), float(np.nanmax(hi[:, 2 * n:3 * n]))]
     effort = ocp.goal("effort").parameters(ocp.goal_context)

@@ -306,15 +306,19 @@ class Model:
     def kinematics_function(self) -> ca.Function:
         """Body origins (3 x nbody, m), body rotations (9 x nbody, row-major, ground←body) and sites (3 x nsite)."""
         q, _, _ = self._symbols()
+        return ca.Function("kinematics", [q], list(self.kinematics(q)), ["q"],
+                           ["body_origin", "body_rotation", "site_position"])
+
+    def kinematics(self, q):
+        """The expressions of :attr:`kinematics_function` at SX coordinates ``q`` (what a goal's integrand uses, so
+        that a model family's symbolic twin keeps its constants symbolic)."""
         tp = self.tree(q)
         R_g = ca.DM(self.ground_rotation).T
         origins = [self.to_ground(tp.p[b]) for b in range(self._mj.nbody)]
         rotations = [ca.reshape(ca.mtimes(R_g, tp.R[b]).T, 9, 1) for b in range(self._mj.nbody)]
         sites = [self.to_ground(dynamics.point_position(tp, int(self._mj.site_bodyid[s]), self._mj.site_pos[s]))
                  for s in range(self._mj.nsite)]
-        return ca.Function("kinematics", [q], [ca.horzcat(*origins), ca.horzcat(*rotations),
-                                               ca.horzcat(*sites) if sites else ca.SX(3, 0)],
-                           ["q"], ["body_origin", "body_rotation", "site_position"])
+        return ca.horzcat(*origins), ca.horzcat(*rotations), ca.horzcat(*sites) if sites else ca.SX(3, 0)
 
     def point_function(self, body: str, point_body) -> ca.Function:
         """Position (m), velocity (m/s) and Jacobian d(velocity)/d(q̇) of a body-fixed point, ground frame."""
