@@ -136,6 +136,10 @@ def problem_to_dict(problem: Problem) -> dict:
     base = os.path.dirname(source) if source else None
     for key in PATH_FIELDS:
         data[key] = _shareable_path(data[key], base)
+    for goal in data["goals"].values():  # a goal's input files (foot_path.offsets_from: IK, GRF, mapping)
+        for key, value in goal.items():
+            if key.endswith("_from") and value:
+                goal[key] = [_shareable_path(v, base) if i < 2 else v for i, v in enumerate(value)]
     data["problem_file"] = os.path.basename(source) if source else None
     return json.loads(json.dumps(data, allow_nan=False))
 

@@ -17,13 +17,16 @@ Units: SI inside (rad, m, N); every weight multiplies the squared error in the u
 
 from __future__ import annotations
 
+import os
 from dataclasses import dataclass, field, replace
 from typing import ClassVar
 
 import casadi as ca
 import numpy as np
 
-from ..conventions import VERTICAL_AXIS
+from ..conventions import DEFAULT_EVENT_THRESHOLD_N, FOOT_BODY, GRAVITY, VERTICAL_AXIS
+from ..data import load_trial, parse_mapping
+from .foot_path import FootOffsets, direction_of, fit_offsets, foot_frames, loaded_side, shifted_path, stance_in
 
 #: N: the CoP of a foot is tracked (and compared, :func:`collocate.formulations.solution.grf_fit`) where its measured
 #: vertical force exceeds this
@@ -353,9 +356,118 @@ class Effort(Goal):
         return f"effort (weight {self.weight:g}{'; ' + factors if factors else ''})"
 
 
+# ---- foot path ----------------------------------------------------------------------------------------------
+_OFFSET_KEYS = ("heading_deg", "mediolateral_m", "anteroposterior_m")
+FOOT_PATH_VALUES = 13  # per foot: target origin (3, m), target rotation (9, row-major ground←foot), loaded (1)
+
+
+@dataclass(frozen=True)
+class FootPath(Goal):
+    """weight·Σ_feet ρ·(|p − p*|² + ½‖R − R*‖²_F) (m² + rad²): each foot segment's (``calcn``) origin p and
+    orientation R in the ground frame, from the model's forward kinematics, toward the trial's own foot path moved
+    by constant offsets (:mod:`collocate.problem.foot_path`), where the trial's foot is loaded (ρ = 1 where its
+    measured vertical force exceeds the event threshold, else 0). ½‖R − R*‖²_F = 2(1 − cos θ) ≈ θ² for a rotation
+    θ between them. The offsets are given (``offsets``) or fitted to another trial (``offsets_from``: its IK, GRF
+    and channel mapping; least squares over the affected stance, the foot loaded through the window's middle)."""
+
+    weight: float = 0.0
+    offsets: FootOffsets = FootOffsets()
+    offsets_from: tuple | None = None  # (IK path, GRF path, mapping text or None) of the trial the offsets fit
+
+    key: ClassVar[str] = "foot_path"
+    needs: ClassVar[tuple[str, ...]] = ("q", "trial")
+    schema: ClassVar[dict] = {
+        "type": "object", "additionalProperties": False, "default": {},
+        "description": "weight·Σ_feet (|p − p*|² + ½‖R − R*‖²_F) where the trial's foot is loaded: track each foot "
+                       "segment's position p (m) and orientation R (lab frame) toward the trial's own foot path "
+                       "moved by constant offsets (paper 000; default off)",
+        "properties": {
+            "weight": {"type": "number", "minimum": 0, "default": 0.0,
+                       "description": "weight per m² (position) and rad² (orientation); 0 = off"},
+            "heading_deg": {"type": "number", "default": 0.0, "description": "rotation of each foot path about "
+                            "the vertical through its mean stance position, deg; + = toe-out (toes lateral)"},
+            "mediolateral_m": {"type": "number", "default": 0.0,
+                               "description": "translation of each foot path, m; + = lateral (wider stance)"},
+            "anteroposterior_m": {"type": "number", "default": 0.0,
+                                  "description": "translation of each foot path, m; + = forward"},
+            "offsets_from": {
+                "type": "object", "additionalProperties": False, "required": ["ik", "grf"],
+                "description": "fit the three offsets by least squares to this trial's foot path (instead of "
+                               "giving them); paths relative to the problem file",
+                "properties": {"ik": {"type": "string", "minLength": 1, "description": "its IK (.mot/.sto)"},
+                               "grf": {"type": "string", "minLength": 1, "description": "its GRF (.mot/.sto/.c3d)"},
+                               "mapping": {"type": "string", "minLength": 1, "description": "its force channel → "
+                                           "foot mapping (default: the trial section's)"}}}}}
+
+    @classmethod
+    def parameter_count(cls, model):
+        return 1
+
+    @classmethod
+    def reference_count(cls, model):
+        return FOOT_PATH_VALUES * len(model.feet)
+
+    @classmethod
+    def integrand(cls, model, point, ref, par):
+        origins, rotations, _ = model.kinematics_function(point.q)
+        total = 0
+        for k, side in enumerate(model.feet):
+            b, r = model.body_id(FOOT_BODY[side]), ref[FOOT_PATH_VALUES * k:FOOT_PATH_VALUES * (k + 1)]
+            total = total + r[12] * (ca.sumsqr(origins[:, b] - r[0:3]) + 0.5 * ca.sumsqr(rotations[:, b] - r[3:12]))
+        return par[0] * total
+
+    def parameters(self, ctx):
+        return np.array([self.weight])
+
+    def resolved_offsets(self, ctx, times) -> FootOffsets:
+        """The offsets: given, or fitted to ``offsets_from`` over the stance inside ``times``."""
+        if self.offsets_from is None:
+            return self.offsets
+        ik, grf, mapping = self.offsets_from
+        trial = ctx.trial
+        other = load_trial(ik, grf, parse_mapping(mapping) if mapping else dict(trial.mapping),
+                           mass_kg=ctx.body_weight_n / GRAVITY)
+        side = loaded_side(trial, times)
+        return fit_offsets(ctx.model, trial, other, side, stance_in(trial, side, times[0], times[-1]))
+
+    def reference(self, ctx, times):
+        times = np.asarray(times, float)
+        q = ctx.reference(times)[0]
+        offsets = self.resolved_offsets(ctx, times)
+        direction = direction_of(ctx.model, times, q, ctx.trial, loaded_side(ctx.trial, times))
+        columns = []
+        for side in ctx.model.feet:
+            loaded = ctx.trial.ground_reaction(side, times).force[:, VERTICAL_AXIS] > DEFAULT_EVENT_THRESHOLD_N
+            origins, rotations = shifted_path(*foot_frames(ctx.model, q, side), loaded, offsets, side, direction)
+            columns += [origins, rotations.reshape(len(times), 9), loaded[:, None].astype(float)]
+        return np.hstack(columns)
+
+    @classmethod
+    def from_spec(cls, spec, build):
+        if not spec["weight"]:
+            return None
+        offsets = FootOffsets(*(float(spec[k]) for k in _OFFSET_KEYS))
+        source = spec.get("offsets_from")
+        if source is None:
+            return cls(float(spec["weight"]), offsets)
+        given = [k for k in _OFFSET_KEYS if f"goals.foot_path.{k}" in build.locations]
+        if given:
+            raise build.error(f"goals.foot_path.{given[0]}", "give the offsets or offsets_from, not both")
+        field = "goals.foot_path.offsets_from"
+        return cls(float(spec["weight"]), offsets, (build.path(source["ik"], f"{field}.ik"),
+                                                    build.path(source["grf"], f"{field}.grf"), source.get("mapping")))
+
+    def describe(self):
+        if self.offsets_from is not None:
+            return f"foot_path (weight {self.weight:g}; offsets fitted to {os.path.basename(self.offsets_from[0])})"
+        o = self.offsets
+        return (f"foot_path (weight {self.weight:g}; heading {o.heading_deg:+g}°, medio-lateral "
+                f"{o.mediolateral_m:+g} m, antero-posterior {o.anteroposterior_m:+g} m)")
+
+
 
 #: every goal, in the order their integrands are summed (the YAML schema's ``goals`` section lists them)
-GOALS: tuple[type[Goal], ...] = (CoordinateTracking, GrfTracking, CopTracking, Effort)
+GOALS: tuple[type[Goal], ...] = (CoordinateTracking, GrfTracking, CopTracking, Effort, FootPath)
 
 
 def goals_schema() -> dict:
@@ -382,4 +494,4 @@ def split(vector, sizes):
 
 
 __all__ = ["Point", "GoalContext", "Goal", "TrackingGroup", "CoordinateTracking", "GrfTracking", "CopTracking",
-           "Effort", "GOALS", "goals_schema", "goals_from_spec", "COP_MIN_LOAD_N"]
+           "Effort", "FootPath", "GOALS", "goals_schema", "goals_from_spec", "COP_MIN_LOAD_N"]

@@ -1,0 +1,129 @@
+"""The foot-path goal (collocate.problem.goals.FootPath) and its offsets (collocate.problem.foot_path): the
+integrand's forward kinematics against MuJoCo's mj_kinematics, the offset fit against the analysis module's foot
+progression angle on real toe-out trials and against a moved copy of a trial, and the must-show: a +15° toe-out
+target on OpenCap subject 4 walking1 changes the solution's foot progression angle (measured by the analysis
+module, not by the goal) by 15 ± 2°."""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+
+import casadi as ca
+import mujoco
+import numpy as np
+import pytest
+
+from collocate.analysis.summaries import foot_progression_angle
+from collocate.api import solve
+from collocate.conventions import FOOT_BODY
+from collocate.data import Table
+from collocate.errors import ProblemError
+from collocate.model import load_model
+from collocate.problem import load_problem
+from collocate.problem.file import load_problem_model, load_problem_trial, window_times
+from collocate.problem.foot_path import fit_offsets, stance_in, vertical_rotation
+from collocate.problem.goals import FOOT_PATH_VALUES, FootPath, Point
+from collocate.reference import trial_motion
+
+from .conftest import ROOT
+
+PROBLEM = ROOT / "problems" / "foot_path_tracking.yaml"
+SUBJECT = "opencap_subject4"
+
+
+def _trial_sets(data, name):
+    folder = data / SUBJECT
+    return [f"trial.ik={folder / 'IK' / f'{name}_ik.mot'}", f"trial.grf={folder / 'ID' / f'{name}_grf.mot'}"]
+
+
+def test_integrand_matches_mj_kinematics():
+    """At a random configuration of gait3d, with a target = MuJoCo's own foot pose (mj_kinematics, world → ground
+    frame) displaced by δ and turned by θ about the vertical, the integrand (weight w, loads ρ) is
+    w·Σ ρ·(|δ|² + 2(1 − cos θ))."""
+    model = load_model(ROOT / "models" / "gait3d.xml")
+    rng = np.random.default_rng(3)
+    q = rng.uniform(-0.4, 0.4, model.n)
+    mj = model.compile_fresh()
+    data = mujoco.MjData(mj)
+    data.qpos[:] = np.array(model.expansion_function(q, q, q)[0]).ravel()
+    mujoco.mj_kinematics(mj, data)
+    R_g, o_g = model.ground_rotation, model.ground_origin
+    ref, expected, weight = [], 0.0, 7.0
+    for side, delta, theta, rho in (("right", [0.01, -0.02, 0.005], 0.3, 1.0), ("left", [0.0, 0.03, -0.01], -0.2, 0.5)):
+        b = model.body_id(FOOT_BODY[side])
+        origin = R_g.T @ (data.xpos[b] - o_g)
+        rotation = R_g.T @ data.xmat[b].reshape(3, 3)
+        ref += [origin + delta, (vertical_rotation(theta) @ rotation).ravel(), [rho]]
+        expected += rho * (np.sum(np.square(delta)) + 2 * (1 - np.cos(theta)))
+    ref = np.concatenate(ref)
+    assert ref.size == FOOT_PATH_VALUES * len(model.feet)
+    zeros = ca.SX.zeros(model.n)
+    point = Point(ca.DM(q), zeros, zeros, ca.SX.zeros(len(model.actuators)), None, None, None)
+    value = float(ca.evalf(FootPath.integrand(model, point, ca.DM(ref), ca.DM([weight]))))
+    assert value == pytest.approx(weight * expected, rel=1e-9)
+
+
+@pytest.fixture(scope="module")
+def subject4(shared_data):
+    problem = load_problem(PROBLEM, _trial_sets(shared_data, "walking1"))
+    return problem, load_problem_model(problem)
+
+
+def _trial(problem, data, name):
+    p = load_problem(PROBLEM, _trial_sets(data, name))
+    return p, load_problem_trial(p)
+
+
+def test_fitted_heading_follows_the_foot_progression_angle(subject4, shared_data):
+    """For each natural → toe-out pair of subject 4, the fitted heading (mean over the stance, the foot's x axis)
+    lies within 3.5° of the change of the analysis module's foot progression angle (at heel strike, heel → toes
+    axis); both are toe-out (> 5°)."""
+    problem, model = subject4
+    for natural, modified in (("walking1", "walkingTO1"), ("walking2", "walkingTO2"), ("walking4", "walkingTO3")):
+        angles = {}
+        for name in (natural, modified):
+            p, trial = _trial(problem, shared_data, name)
+            start, end = window_times(p, trial)
+            angles[name] = foot_progression_angle(model, trial_motion(model, trial, np.linspace(start, end, 80),
+                                                                      p.filter, "left"), "left")
+            if name == natural:
+                own, stance = trial, stance_in(trial, "left", start, end)
+        fitted = fit_offsets(model, own, trial, "left", stance)
+        change = angles[modified] - angles[natural]
+        assert change > 5 and fitted.heading_deg > 5
+        assert fitted.heading_deg == pytest.approx(change, abs=3.5), (natural, modified)
+
+
+def test_place_of_the_walk_in_the_lab_drops_out(subject4, shared_data):
+    """The same trial walked 0.3 m further and 0.2 m to the side in the lab fits to zero offsets."""
+    problem, model = subject4
+    p, trial = _trial(problem, shared_data, "walking1")
+    table = trial.coordinates
+    moved = table.data.copy()
+    moved[:, table.index("pelvis_tx")] += 0.3
+    moved[:, table.index("pelvis_tz")] += 0.2
+    other = dataclasses.replace(trial, coordinates=Table(table.time, table.labels, moved, table.in_degrees,
+                                                         dict(table.header), table.name, table.source))
+    start, end = window_times(p, trial)
+    fitted = fit_offsets(model, trial, other, "left", stance_in(trial, "left", start, end))
+    assert abs(fitted.heading_deg) < 1e-6 and abs(fitted.mediolateral_m) < 1e-6
+    assert abs(fitted.anteroposterior_m) < 1e-6
+
+
+def test_offsets_and_offsets_from_exclude_each_other(shared_data, tmp_path):
+    text = PROBLEM.read_text().replace("heading_deg: 0", "heading_deg: 5\n    offsets_from: {ik: x.mot, grf: y.mot}")
+    path = tmp_path / "both.yaml"
+    path.write_text(text.replace("../../shared/data", str(shared_data)))
+    with pytest.raises(ProblemError, match=r"goals\.foot_path\.heading_deg.*offsets or offsets_from, not both"):
+        load_problem(path)
+
+
+def test_toe_out_target_gives_the_foot_progression_angle(shared_data, tmp_path):
+    """Must-show (issue 20): a +15° toe-out target on walking1 changes the solution's foot progression angle
+    (summary.json's analysis, from the solved motion) by 15 ± 2°."""
+    problem = load_problem(PROBLEM, _trial_sets(shared_data, "walking1") + ["goals.foot_path.heading_deg=15"])
+    solution = solve(problem, tmp_path / "out", verbose=False)
+    assert solution.success
+    summary = json.loads((tmp_path / "out" / "summary.json").read_text())
+    assert summary["analysis"]["foot_progression_angle_deg"]["change"] == pytest.approx(15.0, abs=2.0)
