@@ -22,6 +22,9 @@ COMMANDS = {
                        "moments and summary.json"),
     "study": ("study", "solve every participant, trial, problem and variant of a study file (YAML) in parallel; "
                        "resumable; study.json and report.html"),
+    "calibrate": ("calibrate", "calibrate an inner problem's cost weights on a natural → modified gait pair "
+                               "(Latin hypercube, Gaussian-process surrogate) and predict other pairs' KAM peaks; "
+                               "calibration.json, report.html"),
     "compare": ("compare", "solve one trial with several formulations (one problem file each: collocation, inverse) "
                            "and compare them over the affected stance; compare.json, compare.html"),
     "report": ("report", "write a self-contained HTML report (peaks, steps, lever arms, figures, animation) of "

@@ -60,12 +60,10 @@ goals:
     weight: 10               # (force / body weight)²
   cop_tracking:
     weight: 100              # m²
-  # paper 000: the foot path's weight is fixed; per m² and rad²
+  # paper 000: the foot path's weight is fixed (per m² and rad²); its offsets (heading_deg, mediolateral_m,
+  # anteroposterior_m, default 0) or offsets_from are given by --set or by the calibration
   foot_path:
     weight: 1000
-    heading_deg: 0
-    mediolateral_m: 0
-    anteroposterior_m: 0
 
 bounds:
   relative_to_data:

@@ -97,7 +97,7 @@ def _absolute(base: str, value: str) -> str:
     return os.path.normpath(os.path.join(base, os.path.expanduser(value)))
 
 
-def _absolute_sets(base: str, sets) -> list[str]:
+def absolute_sets(base: str, sets) -> list[str]:
     """Study-file ``set`` entries with path values made absolute (relative to the study file)."""
     out = []
     for text in sets:
@@ -134,6 +134,12 @@ def _trial_overrides(base: str, participant: dict, trial: dict, problem_trial: d
     else:  # a stance window keeps the problem's margins unless the trial gives its own
         sets += [f"window.{k}={_flow(v)}" for k, v in window.items()]
     return sets
+
+
+def trial_overrides(base: str, participant: dict, trial: dict, problem_path: str) -> list[str]:
+    """The ``--set`` overrides that put a study file's participant and trial entries (paths relative to ``base``)
+    into the problem file ``problem_path``, as a study's job does (the module docstring's first overrides)."""
+    return _trial_overrides(base, participant, trial, _problem_trial(problem_path))
 
 
 def _variants(spec: dict) -> list[dict]:
@@ -190,6 +196,16 @@ def _keyed(jobs: list[Job], digests, simulated_baseline: bool, warm_start: bool)
     return out
 
 
+def keyed_jobs(jobs, simulated_baseline: bool = False, warm_start: bool = False) -> list[Job]:
+    """``jobs`` with their keys (:func:`job_key`); a job whose problem does not load carries its ``error``."""
+    return _keyed(list(jobs), _Digests(), simulated_baseline, warm_start)
+
+
+def problem_name(path: str) -> str:
+    """A problem file's name as it labels jobs (its file name without .yaml)."""
+    return _problem_name(path)
+
+
 def load_study(path: str | os.PathLike, overrides=(), problems=None) -> Study:
     """Read a study file; ``overrides`` (``FIELD=VALUE``, ``collocate study --set``) apply to every job's problem
     (paths relative to the working directory); ``problems`` (``--problem``, paths relative to the working
@@ -215,13 +231,13 @@ def load_study(path: str | os.PathLike, overrides=(), problems=None) -> Study:
     _check_names(data, locations, source)
     for field_name in data["variants"]:  # a bad field fails here, once, rather than in every job
         apply_overrides({}, [f"{field_name}=0"], {}, source)
-    study_sets = _absolute_sets(base, data.get("set", []))
+    study_sets = absolute_sets(base, data.get("set", []))
     jobs = []
     for p_index, participant in enumerate(data["participants"]):
         for t_index, trial in enumerate(participant["trials"]):
             for problem in problems:
                 trial_sets = _trial_overrides(base, participant, trial, _problem_trial(problem))
-                trial_sets += study_sets + _absolute_sets(base, trial.get("set", []))
+                trial_sets += study_sets + absolute_sets(base, trial.get("set", []))
                 for variant in _variants(data["variants"]):
                     sets = trial_sets + [f"{k}={_flow(v)}" for k, v in variant.items()] + list(overrides)
                     jobs.append(Job(participant["name"], trial["name"], _problem_name(problem), problem, variant,
