@@ -29,6 +29,7 @@ from collocate.reference import trial_motion
 from .conftest import ROOT
 
 PROBLEM = ROOT / "problems" / "foot_path_tracking.yaml"
+INVERSE = ROOT / "problems" / "foot_path_inverse.yaml"
 SUBJECT = "opencap_subject4"
 
 
@@ -112,17 +113,21 @@ def test_place_of_the_walk_in_the_lab_drops_out(subject4, shared_data):
 
 
 def test_offsets_and_offsets_from_exclude_each_other(shared_data, tmp_path):
-    text = PROBLEM.read_text().replace("heading_deg: 0", "heading_deg: 5\n    offsets_from: {ik: x.mot, grf: y.mot}")
+    text = PROBLEM.read_text().replace("  foot_path:\n    weight: 1000\n", "  foot_path:\n    weight: 1000\n    "
+                                       "heading_deg: 5\n    offsets_from: {ik: x.mot, grf: y.mot}\n")
+    assert "offsets_from: {ik" in text
     path = tmp_path / "both.yaml"
     path.write_text(text.replace("../../shared/data", str(shared_data)))
     with pytest.raises(ProblemError, match=r"goals\.foot_path\.heading_deg.*offsets or offsets_from, not both"):
         load_problem(path)
 
 
-def test_toe_out_target_gives_the_foot_progression_angle(shared_data, tmp_path):
+@pytest.mark.parametrize("path", [PROBLEM, INVERSE], ids=["collocation", "inverse"])
+def test_toe_out_target_gives_the_foot_progression_angle(shared_data, tmp_path, path):
     """Must-show (issue 20): a +15° toe-out target on walking1 changes the solution's foot progression angle
-    (summary.json's analysis, from the solved motion) by 15 ± 2°."""
-    problem = load_problem(PROBLEM, _trial_sets(shared_data, "walking1") + ["goals.foot_path.heading_deg=15"])
+    (summary.json's analysis, from the solved motion) by 15 ± 2°, in either formulation (the inverse one moves
+    its own foot-path target by goals.foot_path's offsets)."""
+    problem = load_problem(path, _trial_sets(shared_data, "walking1") + ["goals.foot_path.heading_deg=15"])
     solution = solve(problem, tmp_path / "out", verbose=False)
     assert solution.success
     summary = json.loads((tmp_path / "out" / "summary.json").read_text())

@@ -149,7 +149,7 @@ def _check_inner(cal: Calibration) -> None:
             raise cal.error(f"weights.{key}" if mine else "inner_problem",
                             f"{display_path(cal.inner_problem)}: {exc}" if not mine else exc.detail) from None
     problem = cal.load_inner(cal.calibrate_on, cal.calibrate_on.natural, middle)
-    if problem.formulation == "collocation" and not any(isinstance(g, FootPath) for g in problem.goals):
+    if not any(isinstance(g, FootPath) for g in problem.goals):
         raise cal.error("inner_problem", f"{display_path(cal.inner_problem)} has no foot-path goal "
                                          "(goals.foot_path.weight is 0): the inner solve would not follow the "
                                          "modified trial's feet")

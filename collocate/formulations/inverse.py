@@ -38,6 +38,8 @@ from ..model.kernels import compiled
 from ..model.model import Model
 from ..problem.description import Problem, problem_hash
 from ..problem.file import load_problem_model, load_problem_trial, problem_error, resolve
+from ..problem.foot_path import direction_of, shifted_path
+from ..problem.goals import FootPath
 from ..problem.inverse import WEIGHT_KEYS
 from ..reference import trial_kinematics, trial_knee_moments, trial_reactions
 from .collocation import walking_surface_velocity
@@ -421,7 +423,7 @@ def build(problem: Problem, verbose: bool = True, compile_kernels: bool = False,
                            frame_function, frame_quantities,
                            rows, threads=threads or THREADS, symbolic_frame_function=symbolic)
     built.fit_rms = _fit_rms(built, q, data, mask)
-    built.nominal = _nominal(built)
+    built.nominal = _with_foot_offsets(built, _nominal(built))
     built.stages = {"problem, data and fit": t1 - t0, "residual function": time.perf_counter() - t1}
     if verbose:
         print(built.describe())
@@ -583,6 +585,25 @@ def _nominal(built: InverseProblem) -> dict:
     p[:, :nf], p[:, nf:2 * nf] = built.loaded, built.cop_height  # the rest does not enter the quantities
     outputs = built.frame_quantities.map(frames)(x.T, p.T)
     return {k: v.full().T for k, v in zip(QUANTITIES, outputs)}
+
+
+def _with_foot_offsets(built: InverseProblem, nominal: dict) -> dict:
+    """The nominal quantities with each foot's path (its ``foot_position`` and ``foot_rotation``) moved by the
+    offsets of the problem's ``goals.foot_path`` (paper 000's target; the term's weight stays
+    ``inverse.weights.foot_path``); unchanged without that goal."""
+    goal = next((g for g in built.problem.goals if isinstance(g, FootPath)), None)
+    if goal is None:
+        return nominal
+    frames, feet, model, trial = built.times.size, built.curves.feet, built.model, built.trial
+    offsets = goal.offsets_for(model, trial, built.problem.mass_kg * GRAVITY, built.times)
+    q = built.frame_inputs(built.x0)[:, :model.n]
+    direction = direction_of(model, built.times, q, trial, built.problem.affected_side)
+    positions = nominal["foot_position"].reshape(frames, len(feet), 3).copy()
+    rotations = nominal["foot_rotation"].reshape(frames, len(feet), 3, 3).copy()  # row-major ground←calcaneus
+    for j, foot in enumerate(feet):
+        positions[:, j], rotations[:, j] = shifted_path(positions[:, j], rotations[:, j], built.loaded[:, j] > 0,
+                                                        offsets, foot, direction)
+    return {**nominal, "foot_position": positions.reshape(frames, -1), "foot_rotation": rotations.reshape(frames, -1)}
 
 
 # ---- the solution --------------------------------------------------------------------------------------------

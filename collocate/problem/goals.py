@@ -419,28 +419,33 @@ class FootPath(Goal):
     def parameters(self, ctx):
         return np.array([self.weight])
 
-    def resolved_offsets(self, ctx, times) -> FootOffsets:
-        """The offsets: given, or fitted to ``offsets_from`` over the stance inside ``times``."""
+    def offsets_for(self, model, trial, body_weight_n: float, times) -> FootOffsets:
+        """The offsets on ``trial`` over ``times`` (s): given, or fitted to ``offsets_from`` over the stance inside
+        ``times`` of the foot loaded through their middle."""
         if self.offsets_from is None:
             return self.offsets
         ik, grf, mapping = self.offsets_from
-        trial = ctx.trial
         other = load_trial(ik, grf, parse_mapping(mapping) if mapping else dict(trial.mapping),
-                           mass_kg=ctx.body_weight_n / GRAVITY)
+                           mass_kg=body_weight_n / GRAVITY)
         side = loaded_side(trial, times)
-        return fit_offsets(ctx.model, trial, other, side, stance_in(trial, side, times[0], times[-1]))
+        return fit_offsets(model, trial, other, side, stance_in(trial, side, times[0], times[-1]))
+
+    def target(self, model, trial, body_weight_n: float, times, q, feet=None) -> dict:
+        """Per foot (``feet``, default ``model.feet``): (origins (N, 3) m, rotations (N, 3, 3), loaded (N,) bool) of
+        the target path over ``times``: the foot path of the configurations ``q`` (N × n) moved by the offsets."""
+        times = np.asarray(times, float)
+        offsets = self.offsets_for(model, trial, body_weight_n, times)
+        direction = direction_of(model, times, q, trial, loaded_side(trial, times))
+        out = {}
+        for side in model.feet if feet is None else feet:
+            loaded = trial.ground_reaction(side, times).force[:, VERTICAL_AXIS] > DEFAULT_EVENT_THRESHOLD_N
+            out[side] = (*shifted_path(*foot_frames(model, q, side), loaded, offsets, side, direction), loaded)
+        return out
 
     def reference(self, ctx, times):
-        times = np.asarray(times, float)
-        q = ctx.reference(times)[0]
-        offsets = self.resolved_offsets(ctx, times)
-        direction = direction_of(ctx.model, times, q, ctx.trial, loaded_side(ctx.trial, times))
-        columns = []
-        for side in ctx.model.feet:
-            loaded = ctx.trial.ground_reaction(side, times).force[:, VERTICAL_AXIS] > DEFAULT_EVENT_THRESHOLD_N
-            origins, rotations = shifted_path(*foot_frames(ctx.model, q, side), loaded, offsets, side, direction)
-            columns += [origins, rotations.reshape(len(times), 9), loaded[:, None].astype(float)]
-        return np.hstack(columns)
+        target = self.target(ctx.model, ctx.trial, ctx.body_weight_n, times, ctx.reference(times)[0])
+        return np.hstack([np.hstack([o, r.reshape(len(times), 9), loaded[:, None].astype(float)])
+                          for o, r, loaded in target.values()])
 
     @classmethod
     def from_spec(cls, spec, build):

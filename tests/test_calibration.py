@@ -1,0 +1,109 @@
+"""collocate calibrate (collocate.calibration): the surrogate search on an analytic case, errors that name the
+calibration file and field, and a small calibration end to end on OpenCap subject 4 (issue 20's keys in
+calibration.json, a rerun that resumes from the cache, --weights-from, a folder of another calibration refused)."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+import yaml
+from scipy.stats import qmc
+
+from collocate.calibration import calibrate, load_calibration
+from collocate.calibration.method import cross_validation, fit_surrogates, surrogate_minimum
+from collocate.cli import main
+from collocate.errors import CollocateError, ProblemError
+
+from .conftest import ROOT
+
+SHIPPED = ROOT / "calibrations" / "opencap_subject4_toe_out.yaml"
+
+
+def test_surrogate_finds_the_weights_that_match_both_peaks():
+    """Peaks y₁ = 10 + 20·x₀ + 3·x₀², y₂ = 5 + 10·x₁ (x₂ has no effect) sampled on a 20-point Latin hypercube:
+    the surrogates' minimum of Σ (T − μ)² for T = y(0.5, 0.7, ·) lies at x₀ = 0.5, x₁ = 0.7, and leave-one-out
+    predicts the peaks within 2 % of their range."""
+    x = qmc.LatinHypercube(3, seed=1).random(20)
+    y = np.column_stack([10 + 20 * x[:, 0] + 3 * x[:, 0] ** 2, 5 + 10 * x[:, 1]])
+    target = [10 + 10 + 0.75, 12.0]
+    gps = fit_surrogates(x, y, seed=0)
+    best = surrogate_minimum(gps, target, 3, seed=0, optimism=0.0, avoid=x)
+    assert best[0] == pytest.approx(0.5, abs=0.03) and best[1] == pytest.approx(0.7, abs=0.03)
+    cv = cross_validation(x, y, gps, target)
+    assert cv["rmse_nm"][0] < 0.02 * 23 and cv["rmse_nm"][1] < 0.02 * 10
+    assert len(cv["held_back"]) == 20
+
+
+def _write(tmp_path, data, name="cal.yaml"):
+    path = tmp_path / name
+    path.write_text(yaml.safe_dump(data, sort_keys=False))
+    return path
+
+
+def _shipped(shared_data):
+    """The shipped file with paths made absolute (so that it can be written elsewhere)."""
+    data = yaml.safe_load(SHIPPED.read_text())
+    base = SHIPPED.parent
+    data["inner_problem"] = str((base / data["inner_problem"]).resolve())
+    data["participant"]["model"] = str((base / data["participant"]["model"]).resolve())
+    for pair in [data["calibrate_on"], *data["test_on"]]:
+        for trial in pair.values():
+            trial["ik"], trial["grf"] = (str((base / trial[k]).resolve()) for k in ("ik", "grf"))
+    return data
+
+
+@pytest.mark.parametrize("change, field, message", [
+    (lambda d: d["weights"].update({"goals.effort.weight": [10, 1]}), "weights.goals.effort.weight",
+     "low < high"),
+    (lambda d: d.update(inner_problem="missing.yaml"), "inner_problem", "file not found"),
+    (lambda d: d["calibrate_on"]["modified"].update(name=d["calibrate_on"]["natural"]["name"]),
+     "calibrate_on.modified.name", "both named"),
+    (lambda d: d.update(test_ons=[]), "test_ons", "unknown key"),
+    (lambda d: d["weights"].update({"goals.tracking[7].weight": [1, 10]}), "weights.goals.tracking[7].weight",
+     "has 3 item"),
+])
+def test_errors_name_the_calibration_file_and_field(tmp_path, shared_data, change, field, message):
+    data = _shipped(shared_data)
+    change(data)
+    with pytest.raises(ProblemError, match=message) as caught:
+        load_calibration(_write(tmp_path, data))
+    assert "cal.yaml" in str(caught.value) and f"field '{field}'" in str(caught.value)
+
+
+def test_small_calibration_end_to_end(tmp_path, shared_data, capsys):
+    """Two Latin-hypercube samples, no infill, on a 30 ms mesh: calibration.json carries issue 20's keys; a rerun
+    runs no inner solve; --weights-from predicts the test pair with the same weights; another calibration may not
+    write into the folder."""
+    data = _shipped(shared_data)
+    data.update(set=["mesh.interval_s=0.03", "solver.max_iterations=200"], test_on=[],
+                search={"method": "lhs", "samples": 2, "seed": 3}, workers=1)
+    small = _write(tmp_path, data)
+    out = tmp_path / "cal"
+    assert main(["calibrate", str(small), "-o", str(out), "--no-report"]) == 0
+    result = json.loads((out / "calibration.json").read_text())
+    for key in ("weights", "inner_solves", "seconds", "calibrate_on", "test_on"):
+        assert key in result
+    entry = result["calibrate_on"]
+    assert (entry["natural"], entry["modified"]) == ("walking1", "walkingTO1")
+    assert len(entry["kam_peaks_nm"]["measured"]) == 2 and len(entry["kam_peaks_nm"]["predicted"]) == 2
+    measured, predicted = entry["kam_peaks_nm"]["measured"], entry["kam_peaks_nm"]["predicted"]
+    assert entry["error_pct"] == pytest.approx([100 * (p - m) / m for m, p in zip(measured, predicted)])
+    assert result["inner_solves"] == 2 and set(result["weights"]) == set(data["weights"])
+    best = min(result["search"]["samples"], key=lambda s: s["error_nm2"])
+    assert best["weights"] == result["weights"]
+
+    assert main(["calibrate", str(small), "-o", str(out), "--no-report"]) == 0  # resumed: every solve cached
+    assert json.loads((out / "calibration.json").read_text())["inner_solves_run"] == 0
+
+    tests = dict(data, test_on=[_shipped(shared_data)["test_on"][0]])
+    with_test = _write(tmp_path, tests, "with_test.yaml")
+    assert main(["calibrate", str(with_test), "--weights-from", str(out), "-o", str(tmp_path / "pred")]) == 0
+    predicted = json.loads((tmp_path / "pred" / "calibration.json").read_text())
+    assert predicted["weights"] == result["weights"] and "calibrate_on" not in predicted
+    assert [(e["natural"], e["modified"]) for e in predicted["test_on"]] == [("walking2", "walkingTO2")]
+    assert (tmp_path / "pred" / "report.html").is_file()
+
+    with pytest.raises(CollocateError, match="another calibration"):
+        calibrate(load_calibration(with_test), out)
