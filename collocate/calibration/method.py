@@ -293,7 +293,10 @@ def calibrate(cal: Calibration, output_dir, workers: int | None = None, weights_
     pairs), write ``DIR/calibration.json`` and return it."""
     t0 = time.perf_counter()
     out = Path(output_dir)
-    key = calibration_key(cal) + ("" if weights_from is None else "-weights-from")
+    key = calibration_key(cal)
+    if weights_from is not None:  # a prediction: its key names the weights it used
+        given = read_weights(cal, Path(weights_from))
+        key += "-" + hashlib.sha256(json.dumps(given, sort_keys=True).encode()).hexdigest()[:16]
     check_output(out, key, None if weights_from is None else Path(weights_from))
     out.mkdir(parents=True, exist_ok=True)
     inner = Inner(cal, out, workers or cal.workers)
@@ -306,7 +309,7 @@ def calibrate(cal: Calibration, output_dir, workers: int | None = None, weights_
         chosen = next(s for s in record["samples"] if s["weights"] == weights)
         result["calibrate_on"] = pair_entry(cal.calibrate_on, *measured[cal.calibrate_on.field], chosen)
     else:
-        weights, record = read_weights(cal, Path(weights_from)), None
+        weights, record = given, None
         result["weights_from"] = display_path(weights_from)
     tests = inner.run([(p, weights) for p in cal.test_on], "test")
     result.update(weights=weights, method=cal.method if record else "weights_from",
