@@ -409,7 +409,7 @@ class FootPath(Goal):
 
     @classmethod
     def integrand(cls, model, point, ref, par):
-        origins, rotations, _ = model.kinematics_function(point.q)
+        origins, rotations, _ = model.kinematics(point.q)
         total = 0
         for k, side in enumerate(model.feet):
             b, r = model.body_id(FOOT_BODY[side]), ref[FOOT_PATH_VALUES * k:FOOT_PATH_VALUES * (k + 1)]
