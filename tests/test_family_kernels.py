@@ -106,3 +106,13 @@ def test_kernel_mode_names_and_errors(monkeypatch):
     monkeypatch.setenv("COLLOCATE_KERNELS", "fast")
     with pytest.raises(kernels.CollocateError, match="kernel mode 'fast'.*expected one of auto, vm, compiled"):
         tr.kernel_mode(None)
+
+
+def test_background_build_finds_goals_outside_the_registry():
+    """The build process re-imports each goal class by module and name: also those defined outside GOALS (the
+    demo's synthesis goal), which a lookup by key would miss."""
+    from collocate import demo
+    from collocate.formulations.family_build import goal_class
+
+    for cls in (CoordinateTracking, demo.TargetGrf):
+        assert goal_class(f"{cls.__module__}:{cls.__qualname__}") is cls

@@ -2,13 +2,15 @@
 
 Started in the background, at the lowest CPU priority, by the transcription's 'auto' kernel mode when the cache
 lacks them (:func:`collocate.formulations.transcription.start_family_build`). ``SPEC.json``: ``model`` (an MJCF
-path) and ``goals`` (the goal keys, in the kernel's order). Removes its lock file (``$COLLOCATE_BUILD_LOCK``) when
-it ends, built or not, and marks a failure (``$COLLOCATE_BUILD_FAILED``) so that it is not tried again; its log
-is beside the lock in the cache folder.
+path or text) and ``goals`` (each goal class as ``module:qualname``, in the kernel's order: goals defined outside
+:data:`~collocate.problem.goals.GOALS`, such as the demo's, are found too). Removes its lock file
+(``$COLLOCATE_BUILD_LOCK``) when it ends, built or not, and marks a failure (``$COLLOCATE_BUILD_FAILED``) so that it
+is not tried again; its log is beside the lock in the cache folder.
 """
 
 from __future__ import annotations
 
+import importlib
 import json
 import os
 import sys
@@ -17,8 +19,16 @@ from pathlib import Path
 
 from ..model.kernels import lower_priority
 from ..model.model import load_model
-from ..problem.goals import GOALS
 from .transcription import compiled_family_kernels
+
+
+def goal_class(name: str) -> type:
+    """The goal class named ``module:qualname``."""
+    module, qualname = name.split(":")
+    found = importlib.import_module(module)
+    for part in qualname.split("."):
+        found = getattr(found, part)
+    return found
 
 
 def main(argv=None) -> int:
@@ -27,8 +37,7 @@ def main(argv=None) -> int:
     t0 = time.perf_counter()
     try:
         spec = json.loads(Path(argv[0]).read_text())
-        by_key = {g.key: g for g in GOALS}
-        compiled_family_kernels(load_model(spec["model"]), tuple(by_key[k] for k in spec["goals"]))
+        compiled_family_kernels(load_model(spec["model"]), tuple(goal_class(g) for g in spec["goals"]))
         print(f"built in {time.perf_counter() - t0:.1f} s")
         return 0
     except Exception:

@@ -318,7 +318,8 @@ def start_family_build(model: Model, goal_types: tuple = ()) -> bool:
     label = "family_" + kernel_key(_family_kernel(model, goal_types)[0])[:16]
     spec = cache_folder() / f"{label}.json"
     spec.parent.mkdir(parents=True, exist_ok=True)
-    spec.write_text(json.dumps({"model": os.fspath(source), "goals": [g.key for g in goal_types]}))
+    goals = [f"{g.__module__}:{g.__qualname__}" for g in goal_types]  # importable by the build process
+    spec.write_text(json.dumps({"model": os.fspath(source), "goals": goals}))
     return build_in_background(label, ["collocate.formulations.family_build", os.fspath(spec)])
 
 
