@@ -23,11 +23,13 @@ def test_build_sizes_goals_and_bounds(scheme, shared_data):
     assert built.start <= hs - 0.050 + 0.005 and built.end >= to + 0.040 - 0.005  # s (events at 200 Hz samples)
     assert K == round((built.end - built.start) / 0.010)
     points = K + 1 if scheme == "trapezoidal" else 2 * K + 1
-    # per point [q, u, a, e] (condensed Hermite–Simpson: only a at the midpoints, whose q, u and e are the mesh
-    # points' interpolants); per point n dynamics rows; per interval 2n defects
-    variables = (3 * n + na) * (K + 1) + (0 if scheme == "trapezoidal" else n * K)
+    # per mesh point [q, u, a, e] (condensed Hermite–Simpson: no midpoint variables, the midpoint q, u and e are
+    # the mesh points' interpolants and a the u defect solved for it); per point n dynamics rows; per interval 2n
+    # defects (condensed Hermite–Simpson: n, the q defect)
+    variables = (3 * n + na) * (K + 1)
+    defects = 2 * n * K if scheme == "trapezoidal" else n * K
     sizes = built.sizes()
-    assert (sizes["variables"], sizes["constraints"], sizes["points"]) == (variables, n * points + 2 * n * K, points)
+    assert (sizes["variables"], sizes["constraints"], sizes["points"]) == (variables, n * points + defects, points)
     assert [g.key for g in built.ocp.goals] == ["tracking", "effort"]
     assert built.ocp.goal("effort").factors == {"knee_adduction_r": 100.0, "knee_angle_r": "kfm_rule"}
     ceilings = [b for b in built.problem.bounds if isinstance(b, KneeFlexionMomentCeiling)]

@@ -259,6 +259,31 @@ def test_condensed_hermite_simpson_optimum_is_the_separated_forms(rcnl_kam_hs):
     assert result.objective == pytest.approx(solution.objective, rel=1e-5)
 
 
+def test_hermite_simpson_warm_start_multipliers_are_the_optimums(rcnl_kam_hs):
+    """The multipliers the trapezoidal warm start hands Hermite–Simpson (dynamics rows: a quadrature weight times
+    a multiplier density, Simpson's weights at the mesh points and midpoints) against the Hermite–Simpson optimum's
+    own, which Ipopt gives when started at the optimum without them: the dynamics rows' least-squares factor is 1
+    at mesh points and midpoints (unweighted, the trapezoidal multipliers would be 3× and 1.5× too large), the q
+    defects' multipliers agree to 25 %."""
+    from collocate.formulations.collocation import _guess_vector
+    from collocate.formulations.ipopt import run_ipopt
+
+    solution = rcnl_kam_hs[0]
+    tr = solution.transcription
+    mapped = tr.lam_g0.copy()
+    tr.lam_g0 = tr.lam_x0 = None
+    tr.x0 = _guess_vector(tr, {"q": solution.q, "u": solution.u, "a": solution.a, "e": solution.e})
+    result = run_ipopt(tr, {"print_level": 0, "sb": "yes", "mu_init": 1e-6, "warm_start_init_point": "yes"})
+    assert result.success and result.objective == pytest.approx(solution.objective, rel=1e-4)
+    n, M = tr.n, tr.times.size
+    optimum, guess = result.lam_g[:n * M].reshape(M, n), mapped[:n * M].reshape(M, n)
+    for points in (slice(0, None, 2), slice(1, None, 2)):  # mesh points, midpoints
+        a, b = optimum[points], guess[points]
+        assert float((a * b).sum() / (b * b).sum()) == pytest.approx(1.0, abs=0.2)
+    defects, mapped_defects = result.lam_g[n * M:], mapped[n * M:]
+    assert np.linalg.norm(mapped_defects - defects) < 0.25 * np.linalg.norm(defects)
+
+
 def test_hermite_simpson_midpoint_residuals_are_smaller(rcnl_kam, rcnl_kam_hs):
     trap = rcnl_kam[1]["consistency"]["midpoint"]
     hs = rcnl_kam_hs[1]["consistency"]["midpoint"]

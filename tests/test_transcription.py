@@ -59,9 +59,10 @@ def test_hermite_simpson_defects_vanish_for_cubic_motion():
 
 
 def test_condensed_hermite_simpson_reduction_satisfies_the_separated_midpoint_rows():
-    """The reduction P (scipy, written from the interpolation formulas) and the separated form's midpoint rows
-    (CasADi, written from the same formulas separately) agree: at any kept variables r, the points P·r make every
-    midpoint row vanish, and P reproduces a cubic motion's midpoint q, u exactly."""
+    """The reduction P (scipy, written from the interpolation formulas and the u defect solved for a_m) and the
+    separated form's rows (CasADi, written from the same formulas separately) agree: at any kept variables r, the
+    points P·r make every midpoint row and every u defect vanish, not the q defects; and P reproduces a cubic
+    motion's midpoint q, u and a exactly."""
     from collocate.formulations.schemes import HermiteSimpson
 
     n, na = 2, 1
@@ -71,12 +72,14 @@ def test_condensed_hermite_simpson_reduction_satisfies_the_separated_midpoint_ro
     nx = 3 * n + na
     Xs = ca.MX.sym("X", nx, t.size)
     parts, names = HermiteSimpson(condensed=False).defects(Xs, scale, n, na, t)
-    rows = [i for i, name in enumerate(names) if name.startswith("midpoint")]
+    rows = [i for i, name in enumerate(names) if name.startswith(("midpoint", "defect_u"))]
+    q_defects = [i for i, name in enumerate(names) if name.startswith("defect_q")]
     separated = ca.Function("d", [Xs], [ca.vertcat(*parts)])
     r = np.random.default_rng(4).normal(size=keep.size)
     values = np.array(separated((P @ r).reshape(t.size, nx).T)).ravel()
-    assert len(rows) == (2 * n + na) * 5 and np.max(np.abs(values[rows])) < 1e-12
-    assert np.max(np.abs(values)) > 1e-3  # the Simpson defects are constraints, not identities
+    assert keep.size == nx * 6  # the mesh points' variables only
+    assert len(rows) == (3 * n + na) * 5 and np.max(np.abs(values[rows])) < 1e-12
+    assert len(q_defects) == n * 5 and np.min(np.abs(values[q_defects])) > 1e-6  # constraints, not identities
     q = np.vstack([t**3 - t, 2 * t**3 + t**2])
     u = np.vstack([3 * t**2 - 1, 6 * t**2 + 2 * t])
     a = np.vstack([6 * t, 12 * t + 2])

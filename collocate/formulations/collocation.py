@@ -229,8 +229,11 @@ class CollocationProblem:
              label: str = ""):
         """(IpoptResult, warm-start seconds) of ``tr``; Hermite–Simpson warm-started from trapezoidal."""
         warm_seconds = 0.0
+        tr.lam_g0 = tr.lam_x0 = None
         if isinstance(ocp.scheme, HermiteSimpson) and warm_start:
             tr.x0, warm_seconds = _trapezoidal_warm_start(self, ocp, tr, options, progress, label)
+            if tr.lam_g0 is not None:
+                options = {**WARM_MULTIPLIER_OPTIONS, **options}
         name = f"{label}: {ocp.scheme.name}" if label else ocp.scheme.name
         return run_ipopt(tr, options, log, progress=progress_line(name) if progress else None), warm_seconds
 
@@ -369,6 +372,11 @@ def _stance_in(stances, start, end) -> tuple[float, float]:
     return start, end
 
 
+#: Ipopt options for a solve started from another solve's multipliers: start on the path, near the solution
+WARM_MULTIPLIER_OPTIONS = {"warm_start_init_point": "yes", "mu_init": 1e-5, "warm_start_bound_push": 1e-6,
+                           "warm_start_mult_bound_push": 1e-6, "warm_start_slack_bound_push": 1e-6}
+
+
 def _trapezoidal_warm_start(built: CollocationProblem, ocp: TrackingOCP, tr: Transcription, options: dict,
                             progress: bool, label: str = "") -> tuple[np.ndarray, float]:
     """(initial guess, seconds) for Hermite–Simpson: the trapezoidal solution on the same mesh with q̈ re-derived
@@ -389,7 +397,26 @@ def _trapezoidal_warm_start(built: CollocationProblem, ocp: TrackingOCP, tr: Tra
     v["a"] = np.gradient(v["u"], trap.times, axis=0)
     _, qm, um, am, em = midpoint_states(trap.times, v["q"], v["u"], v["a"], v["e"])
     full = HERMITE_SIMPSON.interleave(v, {"q": qm, "u": um, "a": am, "e": em})
+    tr.lam_g0, tr.lam_x0 = _hermite_simpson_multipliers(trap, first, tr)
     return _guess_vector(tr, full), time.perf_counter() - t0
+
+
+def _hermite_simpson_multipliers(trap: Transcription, result, tr: Transcription):
+    """(lam_g0, lam_x0) for the condensed Hermite–Simpson NLP ``tr`` from the trapezoidal solution ``result`` on
+    the same mesh, or (None, None) when the layouts differ. The dynamics rows' multipliers are a quadrature weight
+    times a multiplier density: the trapezoidal density at the mesh points, its mean at the midpoints, times the
+    Simpson weights; the q defects and the variables' bounds (the mesh points' variables, in the same order) keep
+    theirs."""
+    n, M = trap.n, trap.times.size
+    rows = n * (2 * M - 1) + n * (M - 1)
+    if tr.keep is None or tr.lbg.size != rows or tr.lbx.size != trap.lbx.size:
+        return None, None
+    density = result.lam_g[:n * M].reshape(M, n) / TRAPEZOIDAL.quadrature_weights(trap.times)[:, None]
+    midpoint = 0.5 * (density[:-1] + density[1:])
+    full = HERMITE_SIMPSON.interleave({"d": density}, {"d": midpoint})["d"]
+    dynamics = full * HERMITE_SIMPSON.quadrature_weights(tr.times)[:, None]
+    q_defects = result.lam_g[n * M:n * M + n * (M - 1)]
+    return np.concatenate([dynamics.ravel(), q_defects]), result.lam_x.copy()
 
 
 def _guess_vector(tr: Transcription, values: dict) -> np.ndarray:

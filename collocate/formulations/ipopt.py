@@ -41,6 +41,8 @@ class IpoptResult:
     setup_seconds: float = 0.0  # building the nlpsol (Ipopt interface, derivative functions)
     # Ipopt's timing statistics (collocate.formulations.profile.ipopt_timing)
     timing: dict = field(default_factory=dict)
+    lam_g: np.ndarray | None = None  # constraint multipliers (of the scaled rows)
+    lam_x: np.ndarray | None = None  # bound multipliers (of the scaled variables)
 
 
 class IterationCallback(ca.Callback):
@@ -116,14 +118,17 @@ def run_ipopt(tr, options: dict | None = None, log_file: str | os.PathLike | Non
     solver = ca.nlpsol("solver", "ipopt", tr.nlp, {**tr.derivatives, "ipopt": ipopt, "print_time": print_time,
                                                    **extra})
     t0 = time.perf_counter()
-    sol = solver(x0=tr.x0, lbx=tr.lbx, ubx=tr.ubx, lbg=tr.lbg, ubg=tr.ubg)
+    multipliers = {name: value for name, value in (("lam_g0", getattr(tr, "lam_g0", None)),
+                                                    ("lam_x0", getattr(tr, "lam_x0", None))) if value is not None}
+    sol = solver(x0=tr.x0, lbx=tr.lbx, ubx=tr.ubx, lbg=tr.lbg, ubg=tr.ubg, **multipliers)
     elapsed = time.perf_counter() - t0
     if hasattr(progress, "finish"):
         progress.finish()
     stats = solver.stats()
     return IpoptResult(np.array(sol["x"]).ravel(), stats.get("return_status", "unknown"),
                        bool(stats.get("success", False)), int(stats.get("iter_count", -1)), elapsed,
-                       float(sol["f"]), stats, t0 - t_setup, ipopt_timing(log_file) if log_file else {})
+                       float(sol["f"]), stats, t0 - t_setup, ipopt_timing(log_file) if log_file else {},
+                       np.array(sol["lam_g"]).ravel(), np.array(sol["lam_x"]).ravel())
 
 
 def peak_memory_mb() -> float:

@@ -7,12 +7,15 @@ Per interval of length h between mesh points k and k+1 (midpoint m for Hermite�
 
 * trapezoidal: (q₊ − q)/h = (u + u₊)/2, (u₊ − u)/h = (a + a₊)/2; cost by the trapezoidal rule;
 * Hermite–Simpson: q_m = (q + q₊)/2 + h/8·(u − u₊), u_m = (u + u₊)/2 + h/8·(a − a₊), e_m = (e + e₊)/2,
-  (q₊ − q)/h = (u + 4u_m + u₊)/6, (u₊ − u)/h = (a + 4a_m + a₊)/6; cost by Simpson's rule. The first three
-  are linear, so by default they are not constraints: the midpoint q, u and e are those expressions of the mesh
-  variables (:meth:`Scheme.reduction`; "condensed"), and a_m is the midpoint's only variable. The NLP is then
-  40 % smaller and its KKT factorization 2.8× faster (RCNL, 76 intervals: 144 against 402 ms), with the same
-  optimum. ``HermiteSimpson(condensed=False)`` keeps them as constraints (the separated form; midpoint boxes on
-  q, u and e then hold too).
+  (q₊ − q)/h = (u + 4u_m + u₊)/6, (u₊ − u)/h = (a + 4a_m + a₊)/6; cost by Simpson's rule. All but the q
+  defect are linear in one midpoint variable, so by default they are not constraints: the midpoint q, u and e are
+  those expressions of the mesh variables and a_m = (6 (u₊ − u)/h − a − a₊)/4 the u defect solved for it
+  (:meth:`Scheme.reduction`; "condensed"). The midpoints then have no variables of their own, only their dynamics
+  rows; the q defect is the one defect left. Against the separated form the NLP has half the variables and
+  rows (RCNL, 76 intervals: 14,382 → 7,238 variables, 12,869 → 5,725 constraints; denser blocks: 419,025 against
+  190,332 Hessian nonzeros) with the same optimum, and Ipopt needs fewer iterations (docs/benchmarks.md, issue
+  21). ``HermiteSimpson(condensed=False)`` keeps them as constraints (the separated form; midpoint boxes on q, u,
+  a and e then hold too).
 
 Times in s; q in rad/m, u = q̇, a = q̈, e excitations. Defects are divided by the u and a scales (per coordinate).
 """
@@ -108,8 +111,8 @@ class Trapezoidal(Scheme):
 
 class HermiteSimpson(Scheme):
     """Hermite–Simpson collocation: mesh points and interval midpoints, fourth order; ``condensed`` (default):
-    the midpoint q, u and e are the Hermite and linear interpolants of the mesh variables (:meth:`reduction`),
-    not variables; else the separated form."""
+    the midpoint q, u and e are the Hermite and linear interpolants of the mesh variables and a_m the u defect
+    solved for it (:meth:`reduction`), not variables; else the separated form."""
 
     name = "hermite-simpson"
     points_per_interval = 2
@@ -130,7 +133,7 @@ class HermiteSimpson(Scheme):
         index = np.arange(nx * M).reshape(M, nx)  # index[point, variable]
         q, u, a, e = (slice(0, n), slice(n, 2 * n), slice(2 * n, 3 * n), slice(3 * n, nx))
         midpoint = np.zeros((M, nx), bool)
-        midpoint[1::2, q] = midpoint[1::2, u] = midpoint[1::2, e] = True
+        midpoint[1::2, :] = True  # no midpoint variable is left
         keep = index[~midpoint]
         column = np.full(nx * M, -1)
         column[keep] = np.arange(keep.size)
@@ -149,6 +152,11 @@ class HermiteSimpson(Scheme):
                 add(target, index[i1, block], 0.5)
                 add(target, index[i0, slope], h[k] / 8 * s_d / s_x)
                 add(target, index[i1, slope], -h[k] / 8 * s_d / s_x)
+            # the Simpson defect of u solved for a_m: a_m = (6 (u₊ − u)/h − a − a₊)/4
+            add(index[im, a], index[i1, u], 1.5 / h[k] * s_u / s_a)
+            add(index[im, a], index[i0, u], -1.5 / h[k] * s_u / s_a)
+            add(index[im, a], index[i0, a], -0.25)
+            add(index[im, a], index[i1, a], -0.25)
             add(index[im, e], index[i0, e], 0.5 * np.ones(na))  # linear excitation
             add(index[im, e], index[i1, e], 0.5 * np.ones(na))
         P = sp.csc_matrix((np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))),
@@ -179,8 +187,8 @@ class HermiteSimpson(Scheme):
         mid_e = E[:, km] - (E[:, k0] + E[:, k1]) / 2
         parts = [mid_q, mid_u, dq, du, mid_e]
         labels = ["midpoint_q", "midpoint_u", "defect_q", "defect_u", "midpoint_e"]
-        if self.condensed:  # the midpoint rows hold by construction (reduction)
-            parts, labels = parts[2:4], labels[2:4]
+        if self.condensed:  # the midpoint rows and the u defect hold by construction (reduction)
+            parts, labels = parts[2:3], labels[2:3]
         names = [f"{lab}[{i}]@{k}" for lab, p in zip(labels, parts) for k in range(K) for i in range(p.shape[0])]
         return [ca.vec(p) for p in parts], names
 

@@ -125,6 +125,9 @@ class Transcription:
     # (scipy sparse) gives all of them; None when every point variable is an NLP variable
     keep: np.ndarray | None = None
     P: object = None
+    # initial multipliers for Ipopt (constraint rows, variable bounds); None: Ipopt's own estimate
+    lam_g0: np.ndarray | None = None
+    lam_x0: np.ndarray | None = None
 
     @property
     def n(self) -> int:
