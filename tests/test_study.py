@@ -109,9 +109,10 @@ def test_trial_settings_replace_the_problem_files_and_never_leak(tmp_path, share
     for trial in trials:
         del trial["mapping"]
     study = load_study(_write(tmp_path, "leak", [_opencap(shared_data, trials)],
-                              variants={"goals.effort.weight": [5, 20]}))
+                              variants={"goals.effort.weight": [5, 20], "goals.tracking[0].weight": [2000]}))
     assert [j.error for j in study.jobs] == [None] * 4
     problems = [load_problem(j.problem_path, j.overrides) for j in study.jobs]
+    assert [p.goal("tracking").groups[0].weight for p in problems] == [2000] * 4  # a list field as a variant
     assert all(p.belt_velocity is None and p.mapping == {} and p.affected_side == "left" for p in problems)
     assert [p.filter.cutoff_hz for p in problems] == [gupta.filter.cutoff_hz] * 2 + [6.0] * 2
     assert [p.goal("effort").weight for p in problems] == [5, 20, 5, 20]

@@ -156,6 +156,12 @@ def _split_field(key: str, source) -> list:
     return [name or int(index) for name, index in re.findall(r"([^.\[\]]+)|\[(\d+)\]", key)]
 
 
+def check_field(key: str, source=None) -> None:
+    """Raise a :class:`ProblemError` naming ``source`` unless ``key`` is a dotted field with [index] (the syntax of
+    ``--set``); whether the field exists is checked where it is applied to a problem."""
+    _split_field(key, source)
+
+
 def _set(data: dict, key: str, value, source) -> None:
     """Set ``key`` (dotted, with [index]) in ``data``, creating missing maps on the way."""
     parts, node = _split_field(key, source), data

@@ -24,7 +24,7 @@ from jsonschema import Draft202012Validator
 from .. import __version__
 from ..errors import CollocateError, ProblemError, display_path
 from ..problem.description import problem_to_dict, simulated_baseline_problem
-from ..problem.file import apply_overrides, fill_defaults, load_problem, read_yaml, validate_document, where
+from ..problem.file import check_field, fill_defaults, load_problem, read_yaml, validate_document, where
 from .schema import SCHEMA
 
 _VALIDATOR = Draft202012Validator(SCHEMA)
@@ -229,8 +229,8 @@ def load_study(path: str | os.PathLike, overrides=(), problems=None) -> Study:
                                where(locations, f"problems[{i}]"))
         problems.append(full)
     _check_names(data, locations, source)
-    for field_name in data["variants"]:  # a bad field fails here, once, rather than in every job
-        apply_overrides({}, [f"{field_name}=0"], {}, source)
+    for field_name in data["variants"]:  # a malformed field fails here, once, rather than in every job
+        check_field(field_name, source)
     study_sets = absolute_sets(base, data.get("set", []))
     jobs = []
     for p_index, participant in enumerate(data["participants"]):
