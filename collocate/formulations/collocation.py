@@ -231,7 +231,8 @@ class CollocationProblem:
         warm_seconds = 0.0
         tr.lam_g0 = tr.lam_x0 = None
         if isinstance(ocp.scheme, HermiteSimpson) and warm_start:
-            tr.x0, warm_seconds = _trapezoidal_warm_start(self, ocp, tr, options, progress, label)
+            tr.x0, tr.lam_g0, tr.lam_x0, warm_seconds = _trapezoidal_warm_start(self, ocp, tr, options, progress,
+                                                                               label)
             if tr.lam_g0 is not None:
                 options = {**WARM_MULTIPLIER_OPTIONS, **options}
         name = f"{label}: {ocp.scheme.name}" if label else ocp.scheme.name
@@ -378,17 +379,18 @@ WARM_MULTIPLIER_OPTIONS = {"warm_start_init_point": "yes", "mu_init": 1e-5, "war
 
 
 def _trapezoidal_warm_start(built: CollocationProblem, ocp: TrackingOCP, tr: Transcription, options: dict,
-                            progress: bool, label: str = "") -> tuple[np.ndarray, float]:
-    """(initial guess, seconds) for Hermite–Simpson: the trapezoidal solution on the same mesh with q̈ re-derived
-    from q̇, midpoints by the scheme's interpolants (cubic Hermite for q and q̇, linear for q̈ and e). Its solve
-    time is added to the Hermite–Simpson time."""
+                            progress: bool, label: str = ""):
+    """(initial guess, lam_g0, lam_x0, seconds) for Hermite–Simpson: the trapezoidal solution on the same mesh
+    with q̈ re-derived from q̇, midpoints by the scheme's interpolants (cubic Hermite for q and q̇, linear for q̈
+    and e), and its multipliers (:func:`_hermite_simpson_multipliers`; None when it failed). Its solve time is
+    added to the Hermite–Simpson time."""
     t0 = time.perf_counter()
     trap = transcribe(replace(ocp, scheme=TRAPEZOIDAL), parallel=built.parallel, threads=built.threads,
                       compile_kernels=built.compile_kernels)
     name = f"{label}: trapezoidal warm start" if label else "trapezoidal warm start"
     first = run_ipopt(trap, {**options, "print_level": 0}, progress=progress_line(name) if progress else None)
     if not first.success:
-        return tr.x0, time.perf_counter() - t0
+        return tr.x0, None, None, time.perf_counter() - t0
     v = trap.unpack(first.x)
     # the trapezoidal rule constrains only q̈_k + q̈_{k+1}, so its q̈ can carry a free odd–even zig-zag (OpenCap
     # walking1: ±260 rad/s²) that the Hermite midpoint q̇ would amplify (HS cost 18.6 at the start instead of
@@ -397,8 +399,7 @@ def _trapezoidal_warm_start(built: CollocationProblem, ocp: TrackingOCP, tr: Tra
     v["a"] = np.gradient(v["u"], trap.times, axis=0)
     _, qm, um, am, em = midpoint_states(trap.times, v["q"], v["u"], v["a"], v["e"])
     full = HERMITE_SIMPSON.interleave(v, {"q": qm, "u": um, "a": am, "e": em})
-    tr.lam_g0, tr.lam_x0 = _hermite_simpson_multipliers(trap, first, tr)
-    return _guess_vector(tr, full), time.perf_counter() - t0
+    return (_guess_vector(tr, full), *_hermite_simpson_multipliers(trap, first, tr), time.perf_counter() - t0)
 
 
 def _hermite_simpson_multipliers(trap: Transcription, result, tr: Transcription):
