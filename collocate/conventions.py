@@ -17,6 +17,8 @@ UP = np.array([0.0, 1.0, 0.0])  # ground-frame vertical (OpenSim: Y up)
 VERTICAL_AXIS = 1  # index of the vertical component of a ground-frame vector
 #: N: vertical ground reaction above which a foot is loaded (heel strike / toe-off; method.md §1, choice)
 DEFAULT_EVENT_THRESHOLD_N = 20.0
+#: N: a foot's centre of pressure is tracked, fitted and compared where its measured vertical force exceeds this
+COP_MIN_LOAD_N = 100.0
 
 
 def other_side(side: str) -> str:

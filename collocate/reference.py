@@ -69,6 +69,11 @@ def measured_foot_forces(trial, model: Model, times) -> np.ndarray:
     return np.stack([trial.ground_reaction(side, times).force for side in model.feet], axis=2)
 
 
+def measured_foot_cops(trial, model: Model, times) -> np.ndarray:
+    """(len(times), 3, nfeet) measured centres of pressure (m, ground frame; NaN unloaded) of the model's feet."""
+    return np.stack([trial.ground_reaction(side, times).cop for side in model.feet], axis=2)
+
+
 def trial_inverse_dynamics(model: Model, trial, times, spec: FilterSpec = FilterSpec()) -> np.ndarray:
     """Generalized forces (len(times) × n; N·m / N) of the trial's motion with its measured ground reactions."""
     q, qd, qdd = trial_kinematics(trial, model, times, spec)

@@ -38,8 +38,16 @@ trial:
 # each sphere is moved (body frame, at most 3 cm along/across the foot and 4 cm normal to the sole) so that the
 # contact force under this trial's IK matches the force plates (docs/contact-calibration.md). On RCNL it halves
 # the tracking cost; `--set contact_calibration.enabled=false` gives paper 004's scaled spheres.
+# The fit also matches the plates' centre of pressure (cop_weight, per (CoP error / 1 cm)²): the knee moments
+# depend on where the force acts. Over the 15 shared stances, tracking only (the simulated baseline), against
+# vertical force alone: stance CoP median 33 → 19 mm RMS; knee-moment peaks within 15 % / 3 N·m of the trial's
+# (KAM1, KAM2, KFM1, KFM2) on 4, 4, 5, 4 → 9, 13, 10, 1 of 15; joint angles 0.57° → 0.41° RMS from IK; but the
+# vertical GRF 9.5 → 13.7 % BW RMS, and the second KFM peak (push-off) is too high on 14 of 15 (a rigid foot,
+# mtp locked). cop_weight 0.003 / 0.03 gave fewer peaks within; adding GRF tracking (100, 300) brought the
+# vertical force back (4.7–7.8 % BW) and lost the CoP and the KFM peaks (docs/validation.md).
 contact_calibration:
   enabled: true
+  cop_weight: 0.01
 
 # Paper 004 §2.1/§2.3: t_i = 50 ms before heel strike, t_f = 40 ms after toe-off of the affected leg.
 window:

@@ -142,3 +142,36 @@ def test_spheres_pushed_to_the_limits_are_warned_about(gait3d):
     assert len(found) == 1 and "to its limits" in found[0]
     free = fit_sphere_offsets(gait3d, q, qd, measured, BODY_WEIGHT, regularization=0.0)
     assert calibration_limit_warnings(free.offsets, MAX_HORIZONTAL_OFFSET_M, MAX_VERTICAL_OFFSET_M) == []
+
+
+def _foot_cops(model, q, qd):
+    """Each foot's centre of pressure (m, ground frame; NaN unloaded) from the spheres' vertical forces and
+    application points (Σ F_y·p / Σ F_y), written here with NumPy."""
+    forces, points = model.sphere_loads(q, qd)
+    feet = np.array(model.sphere_feet)
+    cop = np.full((q.shape[0], 3, len(model.feet)), np.nan)
+    for j, foot in enumerate(model.feet):
+        fy = forces[:, feet == foot, 1]
+        loaded = fy.sum(axis=1) > 1.0
+        cop[loaded, :, j] = (fy[loaded, :, None] * points[loaded][:, feet == foot]).sum(axis=1) / \
+            fy[loaded].sum(axis=1)[:, None]
+    return cop
+
+
+def test_cop_term_recovers_the_offsets_along_and_across_the_foot(gait3d):
+    """issue 18: the vertical force sees a sphere's move along or across the foot only through the foot's rotation
+    (3 mm, the test above); the measured centre of pressure sees it directly: with ``cop_weight`` the fit finds
+    every horizontal offset to a fraction of a millimetre and the CoP misfit goes from centimetres to ~0."""
+    rng = np.random.default_rng(11)
+    truth = {s.name: rng.uniform([-0.015, -0.01, -0.01], [0.015, 0.01, 0.01]) for s in gait3d.contact_spheres}
+    q, qd = _rocking_motion(gait3d)
+    moved = with_sphere_offsets(gait3d, truth)
+    measured, cop = _foot_vertical_forces(moved, q, qd), _foot_cops(moved, q, qd)
+    plain = fit_sphere_offsets(gait3d, q, qd, measured, BODY_WEIGHT, regularization=0.0)
+    fit = fit_sphere_offsets(gait3d, q, qd, measured, BODY_WEIGHT, regularization=0.0, measured_cop=cop,
+                             cop_weight=0.01)
+    error = lambda f: np.array([np.asarray(f.offsets[k]) - d for k, d in truth.items()])  # noqa: E731 (m)
+    assert np.max(np.abs(error(fit)[:, [0, 2]])) < 5e-4 < np.max(np.abs(error(plain)[:, [0, 2]]))
+    assert np.max(np.abs(error(fit)[:, 1])) < 2e-4
+    assert max(fit.cop_rms_before_mm.values()) > 5 and max(fit.cop_rms_after_mm.values()) < 0.5
+    assert plain.cop_rms_before_mm is None  # no measured CoP given: nothing to report

@@ -222,6 +222,44 @@ def test_contact_calibration_is_reported_and_fits_the_trial(rcnl_tracking):
         measured = setup.trial.ground_reaction(foot, times).force[:, 1]
         rms = 100 * np.sqrt(np.mean((forces[:, feet == foot, 1].sum(axis=1) - measured) ** 2)) / bw
         assert rms == pytest.approx(after[foot], rel=1e-6)
+    # the reported CoP misfit: the written spheres' CoP under IK (Σ F_y·p / Σ F_y) against the plates', weighted
+    # by the model's load over the measured one, RMS over the frames the plates load above 100 N
+    forces, points = written.sphere_loads(q, qd, setup.ocp.floor_velocity)
+    for foot in written.feet:
+        plate = setup.trial.ground_reaction(foot, times)
+        loaded = plate.force[:, 1] > 100.0
+        fy = forces[loaded][:, feet == foot, 1]
+        moment = (fy[:, :, None] * (points[loaded][:, feet == foot] - plate.cop[loaded][:, None, :])).sum(axis=1)
+        residual = moment[:, [0, 2]] / plate.force[loaded, 1][:, None]
+        rms_mm = 1000 * np.sqrt(np.mean(np.sum(residual ** 2, axis=1)))
+        assert rms_mm == pytest.approx(calibration["cop_rms_mm"]["after"][foot], rel=1e-6)
+
+
+def _within(trial: float, simulated: float) -> bool:
+    """issue 18's criterion: a simulated knee-moment peak within 15 % (or 3 N·m) of the trial's."""
+    return abs(simulated - trial) <= max(0.15 * abs(trial), 3.0)
+
+
+def test_cop_in_the_contact_fit_brings_the_tracking_kam_to_the_trials(tmp_path_factory, rcnl_tracking):
+    """issue 18: with the plates' CoP in the contact fit (``cop_weight`` 0.01, as problems/kam_reduction.yaml),
+    tracking only, both KAM peaks and the first KFM peak are within 15 % / 3 N·m of the trial's own (its inverse
+    dynamics with the measured GRF), where the vertical-force fit leaves both KAM peaks 23–28 % low (measured:
+    trial 39.7 / 27.0 N·m, vertical fit 30.5 / 19.5, with the CoP 43.7 / 28.9); the fit's CoP misfit under IK
+    falls, and the simulated stance CoP comes closer to the plates'."""
+    solution, summary, _ = _solve(tmp_path_factory, "rcnl_tracking_cop", NO_KNEE_PENALTIES +
+                                  ["contact_calibration.cop_weight=0.01"])
+    _, vertical_only, _ = rcnl_tracking
+    assert summary["status"] == "success"
+    trial_kam, trial_kfm = summary["kam_peaks_nm"]["pre"], summary["kfm_peaks_nm"]["pre"]
+    assert trial_kam == pytest.approx(vertical_only["kam_peaks_nm"]["pre"], rel=1e-9)  # the same trial
+    assert all(_within(t, s) for t, s in zip(trial_kam, summary["kam_peaks_nm"]["post"]))
+    assert _within(trial_kfm[0], summary["kfm_peaks_nm"]["post"][0])
+    assert not any(_within(t, s) for t, s in zip(trial_kam, vertical_only["kam_peaks_nm"]["post"]))
+    fit = summary["contact_calibration"]["cop_rms_mm"]
+    assert all(fit["after"][foot] < fit["before"][foot] for foot in fit["after"])
+    side = solution.setup.problem.affected_side
+    cop, cop_vertical_only = (s["tracking_quality"]["cop_rms_mm"][side] for s in (summary, vertical_only))
+    assert cop < cop_vertical_only - 5.0  # mm (measured 27 against 38)
 
 
 def test_grf_tracking_brings_vertical_grf_within_ten_percent_bw(tmp_path_factory, shared_data):

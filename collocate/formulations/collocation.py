@@ -37,7 +37,8 @@ from ..problem.description import Problem, without_knee_penalties
 from ..problem.file import (check_against_trial, load_problem_model, load_problem_trial, problem_error, resolve,
                             transient_warnings)
 from .profile import build_profile, format_profile
-from ..reference import measured_foot_forces, trial_inverse_dynamics, trial_kinematics, trial_knee_moments, trial_motion
+from ..reference import (measured_foot_cops, measured_foot_forces, trial_inverse_dynamics, trial_kinematics,
+                         trial_knee_moments, trial_motion)
 from .schemes import HERMITE_SIMPSON, TRAPEZOIDAL, HermiteSimpson, midpoint_states, scheme
 from .solution import Solution, check_output_folder, load_points, write_outputs
 from .transcription import Transcription, TrackingOCP, transcribe
@@ -302,13 +303,16 @@ def _check_goal_needs(problem: Problem, model: Model) -> None:
 
 
 def calibrate_contact(problem: Problem, model: Model, trial, times, floor_velocity):
-    """(calibrated model, ContactCalibration): the spheres fitted to the trial's IK and vertical GRF at ``times``
-    (s), the floor moving at ``floor_velocity`` (3,) m/s (:mod:`collocate.model.contact_calibration`)."""
+    """(calibrated model, ContactCalibration): the spheres fitted to the trial's IK and vertical GRF (and its CoP,
+    by ``contact_calibration.cop_weight``) at ``times`` (s), the floor moving at ``floor_velocity`` (3,) m/s
+    (:mod:`collocate.model.contact_calibration`)."""
     q, qd, _ = trial_kinematics(trial, model, times, problem.filter)
     horizontal, vertical = problem.calibration_max_offset_m
     calibration = fit_sphere_offsets(model, q, qd, measured_foot_forces(trial, model, times),
                                      problem.mass_kg * GRAVITY, floor_velocity, max_horizontal_m=horizontal,
-                                     max_vertical_m=vertical, regularization=problem.calibration_regularization)
+                                     max_vertical_m=vertical, regularization=problem.calibration_regularization,
+                                     measured_cop=measured_foot_cops(trial, model, times),
+                                     cop_weight=problem.calibration_cop_weight)
     return with_sphere_offsets(model, calibration.offsets), calibration
 
 

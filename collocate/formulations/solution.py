@@ -29,7 +29,7 @@ from ..analysis.consistency import consistency_check
 from ..conventions import GRAVITY
 from ..data import Table, grf_table, write_external_loads, write_storage
 from ..errors import CollocateError
-from ..problem.goals import COP_MIN_LOAD_N
+from ..conventions import COP_MIN_LOAD_N
 from ..problem.description import problem_hash, problem_to_dict
 from ..reference import trial_knee_moments, trial_motion
 
@@ -236,7 +236,7 @@ def reference_outcome(solution: Solution) -> dict:
 def grf_fit(simulated, measured, body_weight_n: float) -> dict:
     """RMS differences of one foot's ground reaction, simulated vs measured (:class:`FootReaction` s on the same
     times, OpenSim ground frame, Y up): vertical and horizontal force (% body weight), CoP horizontal distance (mm;
-    points where both loads exceed :data:`~collocate.problem.goals.COP_MIN_LOAD_N`, nan if none)."""
+    points where both loads exceed :data:`~collocate.conventions.COP_MIN_LOAD_N`, nan if none)."""
     difference = simulated.force - measured.force
     loaded = (simulated.force[:, 1] > COP_MIN_LOAD_N) & (measured.force[:, 1] > COP_MIN_LOAD_N)
     cop = (simulated.cop - measured.cop)[loaded][:, [0, 2]]

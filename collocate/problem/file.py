@@ -438,6 +438,7 @@ class _Builder:
             calibration_max_offset_m=(float(data["contact_calibration"]["max_horizontal_offset_m"]),
                                       float(data["contact_calibration"]["max_vertical_offset_m"])),
             calibration_regularization=float(data["contact_calibration"]["regularization"]),
+            calibration_cop_weight=float(data["contact_calibration"]["cop_weight"]),
             bounds=self.bounds(data["bounds"]),
             around_data_default=None if around is None else (math.radians(around["rotations_deg"]),
                                                              float(around["translations_m"])),

@@ -24,14 +24,9 @@ from typing import ClassVar
 import casadi as ca
 import numpy as np
 
-from ..conventions import DEFAULT_EVENT_THRESHOLD_N, FOOT_BODY, GRAVITY, VERTICAL_AXIS
+from ..conventions import COP_MIN_LOAD_N, DEFAULT_EVENT_THRESHOLD_N, FOOT_BODY, GRAVITY, VERTICAL_AXIS
 from ..data import load_trial, parse_mapping
 from .foot_path import FootOffsets, direction_of, fit_offsets, foot_frames, loaded_side, shifted_path, stance_in
-
-#: N: the CoP of a foot is tracked (and compared, :func:`collocate.formulations.solution.grf_fit`) where its measured
-#: vertical force exceeds this
-COP_MIN_LOAD_N = 100.0
-
 
 @dataclass(frozen=True)
 class Point:

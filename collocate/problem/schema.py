@@ -127,6 +127,10 @@ SCHEMA: dict = {
                                           default=0.04),
             "regularization": _num("λ of the fit's λ·Σ|offset / 1 cm|² term, which pulls every sphere toward its "
                                    "generic position", minimum=0, default=3e-4),
+            "cop_weight": _num("weight of the centre-of-pressure misfit under the trial's IK, per (horizontal CoP "
+                               "error / 1 cm)², mean over the frames where a foot's measured vertical force "
+                               "exceeds 100 N, beside the vertical force's (error / body weight)² (0: vertical "
+                               "force only)", minimum=0, default=0.0),
         }, default={}),
         "bounds": _obj("coordinate bounds, in addition to the model's ranges", {
             "absolute": {"type": "object", "default": {}, "additionalProperties": _BOUND,
