@@ -75,6 +75,28 @@ def test_model_inverse_dynamics_gait3d():
                                 np.random.default_rng(7)) <= 1e-9
 
 
+def test_joint_springs_and_dampers_match_mj_inverse():
+    """Hinge and slide joints with MuJoCo's stiffness, springref and damping (the toe joints of ``free_toes``):
+    mj_inverse subtracts qfrc_passive, and so must collocate; the same model without them differs by
+    stiffness·(q − springref) + damping·q̇ on exactly those dofs."""
+    body = ("<body name='b{i}' pos='0.1 0 0.3'><joint name='j{i}' type='{kind}' axis='{axis}' {extra}/>"
+            "<geom type='capsule' fromto='0 0 0 0.2 0 0' size='0.03' mass='{mass}'/>")
+    joints = [("hinge", "0 1 0", "stiffness='25' damping='2' springref='0.3'", 2.0),
+              ("hinge", "1 0 0", "", 1.5), ("slide", "0 0 1", "stiffness='300' damping='7'", 1.0),
+              ("hinge", "0 0 1", "damping='0.5'", 0.7)]
+    chain = "".join(body.format(i=i, kind=k, axis=a, extra=e, mass=m) for i, (k, a, e, m) in enumerate(joints))
+    xml = f"<mujoco><compiler angle='radian'/><worldbody>{chain}{'</body>' * len(joints)}</worldbody></mujoco>"
+    model = collocate.load_model(xml)
+    assert _model_vs_mj_inverse(model, lambda: mujoco.MjModel.from_xml_string(xml), np.random.default_rng(9)) <= 1e-9
+    bare = collocate.load_model(xml.replace("stiffness='25' damping='2' springref='0.3'", "")
+                                .replace("stiffness='300' damping='7'", "").replace("damping='0.5'", ""))
+    rng = np.random.default_rng(10)
+    q, qd, qdd = rng.normal(size=4), rng.normal(size=4), rng.normal(size=4)
+    difference = model.inverse_dynamics(q, qd, qdd) - bare.inverse_dynamics(q, qd, qdd)
+    expected = [25 * (q[0] - 0.3) + 2 * qd[0], 0.0, 300 * q[2] + 7 * qd[2], 0.5 * qd[3]]
+    np.testing.assert_allclose(difference, expected, rtol=1e-12, atol=1e-12)
+
+
 def test_external_wrench_equals_jacobian_transpose_force():
     """A force at a body point, given in the ground frame, enters τ as −Jᵀf (MuJoCo mj_jac, world frame)."""
     model = collocate.load_model(MODELS / "gait3d.xml")

@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 
 from collocate import cli
+from collocate.errors import ModelError
 from collocate.osim.importer import import_osim
 from tests.osim_import_helpers import DATASETS, MjEvaluator
 
@@ -99,6 +100,35 @@ def test_default_locks_weld_arms_and_mtp_at_their_default_pose(shared_data):
         np.testing.assert_allclose(a[name], b[name], atol=1e-12, err_msg=name)
     for name in sb:
         np.testing.assert_allclose(sa[name], sb[name], atol=1e-12, err_msg=name)
+
+
+def test_free_toes_leave_mtp_free_with_mocos_passive_toe_torque(shared_data):
+    """``free_toes``: the mtp joints free and actuated (the rest locked as by default), and MuJoCo's own passive
+    force on each is Moco's example3DWalking ExpressionBasedCoordinateForce, −25·q − 2·q̇ (N·m)."""
+    default = _model(shared_data, "rajagopal")
+    toes = _model(shared_data, "rajagopal", free_toes=True)
+    assert set(toes.coordinates) - set(default.coordinates) == {"mtp_angle_r", "mtp_angle_l"}
+    assert set(default.locked) - set(toes.locked) == {"mtp_angle_r", "mtp_angle_l"}
+    m = _mj(toes)
+    data = mujoco.MjData(m)
+    rng = np.random.default_rng(4)
+    data.qpos[:], data.qvel[:] = m.qpos0 + rng.uniform(-0.3, 0.3, m.nq), rng.normal(size=m.nv)
+    mujoco.mj_forward(m, data)
+    for side in "rl":
+        j = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, f"mtp_angle_{side}")
+        d, a = m.jnt_dofadr[j], m.jnt_qposadr[j]
+        assert data.qfrc_passive[d] == pytest.approx(-25.0 * data.qpos[a] - 2.0 * data.qvel[d], rel=1e-12)
+        assert mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_ACTUATOR, f"mtp_angle_{side}") >= 0
+    others = [i for i in range(m.nv) if i not in {m.jnt_dofadr[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT,
+                                                                                  f"mtp_angle_{s}")] for s in "rl"}]
+    assert np.all(data.qfrc_passive[others] == 0.0)
+
+
+def test_free_toes_without_toe_joints_is_a_clear_error():
+    osim = ("<OpenSimDocument><Model name='m'><Ground name='ground'/><BodySet><objects/></BodySet>"
+            "<JointSet><objects/></JointSet></Model></OpenSimDocument>")
+    with pytest.raises(ModelError, match="free_toes: the model has no mtp_angle_r / mtp_angle_l"):
+        import_osim(osim, free_toes=True)
 
 
 def _set_a(shared_data):

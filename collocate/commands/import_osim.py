@@ -14,13 +14,16 @@ def add_arguments(parser) -> None:
     parser.add_argument("--contact", choices=("falisse2019", "model"), default="falisse2019",
                         help="contact spheres: Falisse et al. 2019 set A scaled to the foot (default) or the "
                              "model's ContactGeometrySet")
+    parser.add_argument("--free-toes", action="store_true",
+                        help="leave the mtp joints free, with a passive spring (25 N·m/rad) and damper (2 N·m·s/rad)")
     parser.add_argument("--lock", nargs="*", metavar="COORD", default=None,
                         help="coordinates to fix at their default value, replacing the default set (the "
                              "model's locked coordinates + arms, wrists, mtp); `--lock` alone locks nothing")
 
 
 def run(args) -> int:
-    report = import_osim(args.model, add_knee_dofs=args.add_knee_dofs, contact=args.contact, lock=args.lock)
+    report = import_osim(args.model, add_knee_dofs=args.add_knee_dofs, contact=args.contact, lock=args.lock,
+                         free_toes=args.free_toes)
     write_mjcf(report, args.output)
     print(f"wrote {display_path(args.output)}: {len(report.coordinates)} coordinates "
           f"({', '.join(report.coordinates)})")

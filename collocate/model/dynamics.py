@@ -195,7 +195,26 @@ def inverse_dynamics(mj: mujoco.MjModel, qpos, qvel, qacc, external=None):
         if parent > 0:
             n_o[parent] = n_o[parent] + n_o[b]
             f_o[parent] = f_o[parent] + f_o[b]
+    for d, passive in passive_forces(mj, qpos, qvel).items():  # what the joints' springs and dampers supply
+        tau[d] = tau[d] - passive
     return ca.vertcat(*tau) if tau else ca.SX(0, 1)
+
+
+def passive_forces(mj: mujoco.MjModel, qpos, qvel) -> dict:
+    """dof index -> MuJoCo's passive force of the hinge and slide joints with a stiffness or damping (N·m or N):
+    −stiffness·(q − springref) − damping·q̇, as ``qfrc_passive`` (only those dofs: the SX of a model without
+    springs is unchanged)."""
+    forces = {}
+    for j in range(mj.njnt):
+        if int(mj.jnt_type[j]) not in (mujoco.mjtJoint.mjJNT_HINGE, mujoco.mjtJoint.mjJNT_SLIDE):
+            continue
+        d, a = int(mj.jnt_dofadr[j]), int(mj.jnt_qposadr[j])
+        stiffness, damping = float(mj.jnt_stiffness[j]), float(mj.dof_damping[d])
+        if stiffness:
+            forces[d] = forces.get(d, 0) - stiffness * (qpos[a] - float(mj.qpos_spring[a]))
+        if damping:
+            forces[d] = forces.get(d, 0) - damping * qvel[d]
+    return forces
 
 
 def _body_wrench(mj, b, tp: TreePass):

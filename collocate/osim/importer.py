@@ -27,6 +27,11 @@ from .osimxml import OsimXml
 #: coordinates locked by default (regular expressions): arms, wrists, hands and the mtp joints (method.md §1)
 DEFAULT_LOCK_PATTERNS = (r"arm_(flex|add|rot)_[rl]", r"elbow_flex_[rl]", r"pro_sup_[rl]", r"wrist_\w+_[rl]",
                          r"mtp_angle_[rl]")
+#: the toe joints ``free_toes`` leaves free, and their passive spring and damper (Moco's example3DWalking model:
+#: ExpressionBasedCoordinateForce −25·q − 2·q̇ on each mtp_angle)
+TOE_COORDINATES = r"mtp_angle_[rl]"
+TOE_STIFFNESS_NM_PER_RAD = 25.0
+TOE_DAMPING_NMS_PER_RAD = 2.0
 #: optimal forces (N·m) of method.md §2, by coordinate name without the side suffix
 OPTIMAL_FORCES = {"hip_flexion": 300.0, "hip_adduction": 200.0, "hip_rotation": 100.0, "knee_angle": 300.0,
                   "knee_adduction": 300.0, "knee_rotation": 300.0, "ankle_angle": 300.0, "subtalar_angle": 100.0,
@@ -63,7 +68,7 @@ def write_mjcf(report: ImportReport, path: str | os.PathLike) -> None:
 
 
 def import_osim(path: str | os.PathLike, *, add_knee_dofs: bool = False, contact: str = "falisse2019",
-                lock: Iterable[str] | None = None) -> ImportReport:
+                lock: Iterable[str] | None = None, free_toes: bool = False) -> ImportReport:
     """Convert the OpenSim model at ``path`` (or an XML string starting with ``<``) to MJCF.
 
     ``lock``: the coordinates to fix at their ``default_value``; ``None`` (default) = those the model
@@ -71,11 +76,14 @@ def import_osim(path: str | os.PathLike, *, add_knee_dofs: bool = False, contact
     ``add_knee_dofs``: add ``knee_adduction_{r,l}`` / ``knee_rotation_{r,l}`` hinges at the knee centre
     (the model's own knee_adduction coordinates are unlocked and used where they exist).
     ``contact``: ``"falisse2019"`` (set A scaled to the foot) or ``"model"`` (the ContactGeometrySet).
+    ``free_toes``: leave the mtp joints free (even where ``lock`` or the model would fix them), each with the
+    passive spring and damper of Moco's example3DWalking model (:data:`TOE_STIFFNESS_NM_PER_RAD`,
+    :data:`TOE_DAMPING_NMS_PER_RAD`) and an actuator.
     """
     if contact not in CONTACT_CHOICES:
         raise ValueError(f"contact must be one of {CONTACT_CHOICES}, not {contact!r}")
     doc = _read(path)
-    return _Importer(doc, add_knee_dofs, contact, lock).run()
+    return _Importer(doc, add_knee_dofs, contact, lock, free_toes).run()
 
 
 def _read(path) -> OsimXml:
@@ -89,8 +97,8 @@ def _read(path) -> OsimXml:
 
 
 class _Importer:
-    def __init__(self, doc: OsimXml, add_knee_dofs: bool, contact: str, lock):
-        self.doc, self.add_knee_dofs, self.contact = doc, add_knee_dofs, contact
+    def __init__(self, doc: OsimXml, add_knee_dofs: bool, contact: str, lock, free_toes: bool = False):
+        self.doc, self.add_knee_dofs, self.contact, self.free_toes = doc, add_knee_dofs, contact, free_toes
         self.notices: list[str] = []
         ground = doc.root.find("Ground")
         self.ground = ground.get("name", "ground") if ground is not None else "ground"
@@ -114,6 +122,11 @@ class _Importer:
                 raise ModelError(f"--lock names unknown coordinates: {', '.join(unknown)}", source=doc.source)
         if self.add_knee_dofs:
             chosen -= {f"knee_adduction_{s}" for s in "rl"} | {f"knee_rotation_{s}" for s in "rl"}
+        if self.free_toes:
+            toes = {n for n in names if re.fullmatch(TOE_COORDINATES, n)}
+            if not toes:
+                raise ModelError("free_toes: the model has no mtp_angle_r / mtp_angle_l coordinate", source=doc.source)
+            chosen -= toes
         return chosen
 
     # --- frames ---------------------------------------------------------------------------------------
@@ -155,6 +168,9 @@ class _Importer:
         self._notice_dropped()
         order = self._tree_order(bodies)
         mj_joints = [j for b in order for j in bodies[b].joints]
+        if self.free_toes:
+            for j in (j for j in mj_joints if re.fullmatch(TOE_COORDINATES, j.name)):
+                j.stiffness, j.damping = TOE_STIFFNESS_NM_PER_RAD, TOE_DAMPING_NMS_PER_RAD
         dependents = {c.dependent for c in couplings}
         independents = [j.name for j in mj_joints if j.name not in dependents]
         actuators = [Actuator(n, OPTIMAL_FORCES.get(re.sub(r"_[rl]$", "", n), DEFAULT_OPTIMAL_FORCE))

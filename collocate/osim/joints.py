@@ -93,6 +93,8 @@ class MjJoint:
     pos: np.ndarray
     ref: float = 0.0
     range: tuple[float, float] | None = None
+    stiffness: float = 0.0  # passive spring toward 0 (N·m/rad or N/m), MuJoCo's joint stiffness (springref 0)
+    damping: float = 0.0  # passive damping (N·m·s/rad or N·s/m), MuJoCo's joint damping
 
 
 @dataclass

@@ -103,6 +103,10 @@ def _joints(el, joints) -> None:
             attrs["ref"] = _num(j.ref)
         if j.range is not None:
             attrs.update(range=_num(j.range), limited="true")
+        if j.stiffness:
+            attrs["stiffness"] = _num(j.stiffness)
+        if j.damping:
+            attrs["damping"] = _num(j.damping)
         ET.SubElement(el, "joint", attrs)
 
 

@@ -43,6 +43,9 @@ _MODEL_MAP = _obj("the model with options for importing an OpenSim .osim file", 
                 "scaled to the foot, or the model's ContactGeometrySet (default falisse2019)"},
     "lock": {"type": "array", "items": {"type": "string"}, "description": ".osim only: coordinates fixed at their "
              "default value (default: the model's locked ones plus arms, wrists and mtp; [] locks nothing)"},
+    "free_toes": {"type": "boolean", "description": ".osim only: leave the mtp joints free, with a passive spring "
+                  "(25 N·m/rad) and damper (2 N·m·s/rad) as Moco's example3DWalking model, and an actuator "
+                  "(default false: locked)"},
 }, required=["path"])
 
 _BOUND = _obj("bounds of one coordinate pattern: give lower or lower_deg, and upper or upper_deg", {
