@@ -107,10 +107,11 @@ def fit_sphere_offsets(model: Model, q, qd, measured_force, body_weight_n: float
     per_foot = ca.mtimes(on_foot, vertical)  # nfeet x frames
     error = (per_foot - ca.DM(measured[:, VERTICAL, :].T)) / body_weight_n
     objective = ca.sumsqr(error) / error.numel() + regularization * ca.sumsqr(offset_cm)
+    loaded = measured[:, VERTICAL, :].T > COP_MIN_LOAD_N  # nfeet x frames: where the plate's CoP counts
     cop_misfit = None if measured_cop is None else _cop_misfit_cm2(vertical, points, on_foot, measured,
-                                                                    measured_cop, ns, frames)
+                                                                    measured_cop, loaded, ns, frames)
     if cop_weight > 0 and cop_misfit is not None:
-        objective += cop_weight * ca.sum1(ca.sum2(cop_misfit)) / max(1, int(np.sum(_loaded(measured))))
+        objective += cop_weight * ca.sum1(ca.sum2(cop_misfit)) / max(1, int(loaded.sum()))
     limit = 100 * np.array([max_horizontal_m, max_vertical_m, max_horizontal_m])
     solver = ca.nlpsol("contact_calibration", "ipopt", {"x": ca.vec(offset_cm), "f": objective},
                        {"ipopt.print_level": 0, "print_time": False, "ipopt.sb": "yes",
@@ -120,7 +121,7 @@ def fit_sphere_offsets(model: Model, q, qd, measured_force, body_weight_n: float
     offsets = np.array(result["x"]).reshape(ns, 3) / 100
     cop_rms = {}
     if cop_misfit is not None:  # mm RMS per foot over its loaded frames
-        per_foot_loaded = np.maximum(1, _loaded(measured).sum(axis=1))
+        per_foot_loaded = np.maximum(1, loaded.sum(axis=1))
         misfit = ca.Function("cop_rms", [offset_cm], [ca.sum2(cop_misfit)])
         for key, x in (("before", 0), ("after", 100 * offsets.T)):
             values = 10 * np.sqrt(np.array(misfit(x)).ravel() / per_foot_loaded)
@@ -133,16 +134,11 @@ def fit_sphere_offsets(model: Model, q, qd, measured_force, body_weight_n: float
         cop_rms_after_mm=cop_rms.get("after"))
 
 
-def _loaded(measured_force) -> np.ndarray:
-    """(nfeet, frames) where a foot's measured vertical force exceeds :data:`COP_MIN_LOAD_N`."""
-    return measured_force[:, VERTICAL, :].T > COP_MIN_LOAD_N
-
-
-def _cop_misfit_cm2(vertical, points, on_foot, measured_force, measured_cop, ns: int, frames: int):
+def _cop_misfit_cm2(vertical, points, on_foot, measured_force, measured_cop, loaded, ns: int, frames: int):
     """(nfeet x frames) squared horizontal CoP residual (cm²), zero where unloaded: Σ_spheres F_y·(p − c) over the
-    measured F_y (the CoP-tracking goal's form, smooth where the model's foot carries nothing)."""
+    measured F_y (the CoP-tracking goal's form, smooth where the model's foot carries nothing); ``loaded``
+    (nfeet x frames, bool): where it counts."""
     fy = measured_force[:, VERTICAL, :].T  # nfeet x frames
-    loaded = _loaded(measured_force)
     cop = np.nan_to_num(np.asarray(measured_cop, float))
     total = 0
     for axis in HORIZONTAL:
