@@ -13,7 +13,7 @@ import pytest
 
 from collocate.analysis.trust import calibration_limit_warnings
 from collocate.model.contact_calibration import (MAX_HORIZONTAL_OFFSET_M, MAX_VERTICAL_OFFSET_M, fit_sphere_offsets,
-                                                 with_sphere_offsets)
+                                                 leg_coordinates, with_sphere_offsets)
 from collocate.errors import ModelError
 from collocate.model import load_model
 
@@ -175,3 +175,40 @@ def test_cop_term_recovers_the_offsets_along_and_across_the_foot(gait3d):
     assert np.max(np.abs(error(fit)[:, 1])) < 2e-4
     assert max(fit.cop_rms_before_mm.values()) > 5 and max(fit.cop_rms_after_mm.values()) < 0.5
     assert plain.cop_rms_before_mm is None  # no measured CoP given: nothing to report
+
+
+def test_fitting_the_legs_kinematics_explains_forces_the_ik_gets_wrong(gait3d):
+    """issue 18 (the Ground Contact Personalization idea): the plates' forces come from a motion 1–2° away from
+    the "IK" in the ankles and knees. With the IK fixed, the spheres cannot reproduce them; with the legs' kinematics
+    fitted too, the forces and the CoP are matched, the spheres stay near their true (generic) places, and the
+    fitted deviation is no larger than the true one (which explains the forces at no misfit)."""
+    q_true, qd_true = _rocking_motion(gait3d)
+    frames = q_true.shape[0]
+    t = np.linspace(0.0, 1.0, frames)
+    truth = np.zeros_like(q_true)  # rad
+    for side, phase in (("r", 0.4), ("l", 2.0)):
+        truth[:, gait3d.coordinate_index(f"ankle_angle_{side}")] = np.radians(1.5) * np.sin(2 * np.pi * t + phase)
+        truth[:, gait3d.coordinate_index(f"knee_angle_{side}")] = np.radians(1.0) * np.cos(2 * np.pi * t + phase)
+    q_ik, qd_ik = q_true + truth, qd_true + np.gradient(truth, t, axis=0)
+    measured, cop = _foot_vertical_forces(gait3d, q_true, qd_true), _foot_cops(gait3d, q_true, qd_true)
+    options = dict(regularization=3e-4, measured_cop=cop, cop_weight=0.01)
+    fixed = fit_sphere_offsets(gait3d, q_ik, qd_ik, measured, BODY_WEIGHT, **options)
+    fitted = fit_sphere_offsets(gait3d, q_ik, qd_ik, measured, BODY_WEIGHT, kinematics_weight=1e-3,
+                                frame_interval_s=float(t[1] - t[0]), **options)
+    assert fixed.kinematics_rms_deg is None
+    assert min(fixed.rms_after_pct_bw.values()) > 3 * max(fitted.rms_after_pct_bw.values())
+    assert max(fitted.rms_after_pct_bw.values()) < 1.0 and max(fitted.cop_rms_after_mm.values()) < 1.0
+    largest = lambda f: 1000 * max(max(abs(v) for v in d) for d in f.offsets.values())  # noqa: E731 (mm)
+    assert largest(fitted) < 2.0 < largest(fixed)
+    legs = sum(len(rows) for rows in leg_coordinates(gait3d).values())  # 16 coordinates, 2 of each leg moved
+    true_rms = np.degrees(np.sqrt(np.sum(truth ** 2) / (frames * legs)))  # °, over both legs' coordinates
+    fitted_rms = np.sqrt(np.mean(np.square(list(fitted.kinematics_rms_deg.values()))))
+    assert 0.3 * true_rms < fitted_rms <= 1.02 * true_rms
+    assert fitted.summary()["kinematics_deviation_rms_deg"] == fitted.kinematics_rms_deg
+
+
+def test_leg_coordinates_are_the_joints_below_the_pelvis(gait3d):
+    legs = {foot: [gait3d.coordinate_names[i] for i in rows] for foot, rows in leg_coordinates(gait3d).items()}
+    assert legs["right"] == ["hip_flexion_r", "hip_adduction_r", "hip_rotation_r", "knee_angle_r",
+                             "knee_adduction_r", "knee_rotation_r", "ankle_angle_r", "subtalar_angle_r"]
+    assert legs["left"] == [name[:-2] + "_l" for name in legs["right"]]

@@ -312,7 +312,9 @@ def calibrate_contact(problem: Problem, model: Model, trial, times, floor_veloci
                                      problem.mass_kg * GRAVITY, floor_velocity, max_horizontal_m=horizontal,
                                      max_vertical_m=vertical, regularization=problem.calibration_regularization,
                                      measured_cop=measured_foot_cops(trial, model, times),
-                                     cop_weight=problem.calibration_cop_weight)
+                                     cop_weight=problem.calibration_cop_weight,
+                                     kinematics_weight=problem.calibration_kinematics_weight,
+                                     frame_interval_s=float(np.mean(np.diff(times))) if len(times) > 1 else None)
     return with_sphere_offsets(model, calibration.offsets), calibration
 
 

@@ -58,6 +58,7 @@ class Problem:
     calibration_max_offset_m: tuple[float, float] = (0.03, 0.04)  # (horizontal, vertical)
     calibration_regularization: float = 3e-4  # λ per (offset / 1 cm)², pulling each sphere to its generic place
     calibration_cop_weight: float = 0.0  # per (CoP misfit / 1 cm)², beside the vertical GRF's (misfit / BW)²
+    calibration_kinematics_weight: float = 0.0  # per (leg deviation from the IK / 1°)²; 0: the IK fixed
     # CoordinateBound and KneeFlexionMomentCeiling objects (collocate.problem.bounds)
     bounds: tuple[PathBound, ...] = ()
     zero_initial_excitations: tuple[str, ...] = ()  # actuators whose initial-guess excitation is 0

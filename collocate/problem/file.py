@@ -439,6 +439,7 @@ class _Builder:
                                       float(data["contact_calibration"]["max_vertical_offset_m"])),
             calibration_regularization=float(data["contact_calibration"]["regularization"]),
             calibration_cop_weight=float(data["contact_calibration"]["cop_weight"]),
+            calibration_kinematics_weight=float(data["contact_calibration"]["kinematics_weight"]),
             bounds=self.bounds(data["bounds"]),
             around_data_default=None if around is None else (math.radians(around["rotations_deg"]),
                                                              float(around["translations_m"])),

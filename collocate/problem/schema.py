@@ -134,6 +134,10 @@ SCHEMA: dict = {
                                "error / 1 cm)², mean over the frames where a foot's measured vertical force "
                                "exceeds 100 N, beside the vertical force's (error / body weight)² (0: vertical "
                                "force only)", minimum=0, default=0.0),
+            "kinematics_weight": _num("fit the legs' kinematics with the spheres: every coordinate between the "
+                                      "pelvis and a foot may deviate from the IK per frame (within 5°), at this "
+                                      "weight per (deviation / 1°)² and (0.02 s × its rate / 1°)², mean over frames "
+                                      "and coordinates (0: the IK fixed)", minimum=0, default=0.0),
         }, default={}),
         "bounds": _obj("coordinate bounds, in addition to the model's ranges", {
             "absolute": {"type": "object", "default": {}, "additionalProperties": _BOUND,
