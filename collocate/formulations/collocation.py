@@ -142,8 +142,9 @@ class CollocationProblem:
         for name, needed in (("bounds.knee_flexion_moment_reference", relative),
                              ("initial_guess.states", start_there)):
             if needed and simulated_baseline is False:
-                raise problem_error(self.problem, name, "simulated_baseline needs the simulated baseline solved "
-                                    "(drop --no-simulated-baseline)")
+                raise problem_error(self.problem, name, "simulated_baseline needs the simulated baseline solved, "
+                                    "and it was turned off (drop --no-simulated-baseline, or set "
+                                    "simulated_baseline: true in the study file)")
         if relative or start_there:
             baseline = self._baseline(simulated_baseline, options, warm_start, progress)
         if relative:
