@@ -23,6 +23,7 @@ model file.
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 from pathlib import Path
 from xml.etree import ElementTree
@@ -200,10 +201,11 @@ def _cop_residuals_cm(vertical, points, on_foot, cop_horizontal, cop_scale) -> l
     return out
 
 
-def _frame_function(model: Model) -> ca.Function:
+@functools.lru_cache(maxsize=4)
+def _frame_function(model: Model, jacobians: bool = False) -> ca.Function:
     """Per frame: (offsets (3 x nsphere) cm, q, q̇, v_floor, F_y (nfeet), CoP x, CoP z (nfeet), CoP scale (nfeet))
     → the vertical force error per foot (N) and the CoP residuals per axis and foot (cm, :func:`_cop_residuals_cm`),
-    with their Jacobians in the offsets, q and q̇."""
+    with ``jacobians`` also their Jacobians in the offsets, q and q̇."""
     ns, nfeet = len(model.contact_spheres), len(model.feet)
     off, q, qd, v_floor = (ca.SX.sym("offset_cm", 3, ns), ca.SX.sym("q", model.n), ca.SX.sym("qd", model.n),
                            ca.SX.sym("v_floor", 3))
@@ -214,8 +216,8 @@ def _frame_function(model: Model) -> ca.Function:
     vertical = forces[VERTICAL, :].T
     r = ca.vertcat(ca.mtimes(on_foot, vertical) - fy,
                    *_cop_residuals_cm(vertical, points, on_foot, [cop_x, cop_z], scale))
-    return ca.Function("contact_frame", [off, q, qd, v_floor, fy, cop_x, cop_z, scale],
-                       [r, ca.jacobian(r, ca.vec(off)), ca.jacobian(r, q), ca.jacobian(r, qd)])
+    derivatives = [ca.jacobian(r, ca.vec(off)), ca.jacobian(r, q), ca.jacobian(r, qd)] if jacobians else []
+    return ca.Function("contact_frame", [off, q, qd, v_floor, fy, cop_x, cop_z, scale], [r, *derivatives])
 
 
 def _frame_inputs(offsets_cm, q, qd, data: _FrameData) -> list:
@@ -229,7 +231,7 @@ def _misfits(model: Model, q, qd, offsets_cm, data: _FrameData) -> tuple[np.ndar
     """(vertical force error (nfeet x frames, N), squared CoP residual (nfeet x frames, cm²)) at these
     kinematics and offsets (cm)."""
     nfeet = len(model.feet)
-    r = np.array(_frame_function(model).map(q.shape[0])(*_frame_inputs(offsets_cm, q, qd, data))[0])
+    r = np.array(_frame_function(model).map(q.shape[0])(*_frame_inputs(offsets_cm, q, qd, data)))
     return r[:nfeet], r[nfeet:2 * nfeet] ** 2 + r[2 * nfeet:] ** 2
 
 
@@ -280,17 +282,21 @@ def _fit_with_kinematics(model: Model, q, qd, data: _FrameData, weights, limit, 
     rate = _rate_matrix(frames, frame_interval_s)
     w_dev = np.sqrt(kinematics_weight / (nc * frames))
     row_weight = np.concatenate([np.full(nfeet, w_force), np.full(2 * nfeet, w_cop)])
-    function = _frame_function(model).map(frames)
+    residuals, with_jacobians = _frame_function(model).map(frames), _frame_function(model, True).map(frames)
     nr, no = 3 * nfeet, 3 * ns
 
-    def evaluate(z):
-        offsets, dev = z[:no].reshape(ns, 3).T, z[no:].reshape(nc, frames, order="F")
+    def unpack(z):  # offsets (3 x nsphere, cm), deviations (n_leg x frames, °)
+        return z[:no].reshape(ns, 3).T, z[no:].reshape(nc, frames, order="F")
+
+    def evaluate(z, function):
+        offsets, dev = unpack(z)
         out = function(*_frame_inputs(offsets, q + legs.to_coordinates(dev).T,
                                       qd + legs.to_coordinates(dev @ rate).T, data))
-        return [np.array(o) for o in out], offsets, dev
+        return [np.array(o) for o in (out if isinstance(out, (list, tuple)) else [out])]
 
     def residual(z):
-        (r, *_), offsets, dev = evaluate(z)
+        r, = evaluate(z, residuals)
+        dev = unpack(z)[1]
         return np.concatenate([(r * row_weight[:, None]).ravel(order="F"), w_offset * z[:no],
                                w_dev * dev.ravel(order="F"), w_dev * DEVIATION_RATE_TIME_S * (dev @ rate).ravel(
                                    order="F")])
@@ -298,7 +304,7 @@ def _fit_with_kinematics(model: Model, q, qd, data: _FrameData, weights, limit, 
     rate_block = sparse.kron(sparse.csr_matrix(rate.T), sparse.identity(nc))  # vec(dev @ D) = (Dᵀ ⊗ I) vec(dev)
 
     def jacobian(z):
-        (_, j_off, j_q, j_qd), _, _ = evaluate(z)
+        _, j_off, j_q, j_qd = evaluate(z, with_jacobians)
         w = row_weight[:, None]
         j_off = (j_off.reshape(nr, no, frames, order="F") * w[:, :, None]).transpose(2, 0, 1).reshape(-1, no)
         a = np.einsum("rnf,nc->frc", j_q.reshape(nr, -1, frames, order="F") * w[:, :, None], legs.matrix)
@@ -313,8 +319,7 @@ def _fit_with_kinematics(model: Model, q, qd, data: _FrameData, weights, limit, 
     bounds = np.concatenate([limit, np.full(nc * frames, MAX_KINEMATIC_DEVIATION_DEG)])
     result = least_squares(residual, np.zeros(no + nc * frames), jac=jacobian, bounds=(-bounds, bounds),
                            method="trf", tr_solver="lsmr")
-    _, offsets, dev = evaluate(result.x)
-    return offsets, dev, result.message
+    return (*unpack(result.x), result.message)
 
 
 def leg_coordinates(model: Model) -> dict:
