@@ -26,10 +26,9 @@ import numpy as np
 from .. import __version__
 from ..analysis import mechanics, summaries, trust
 from ..analysis.consistency import consistency_check
-from ..conventions import GRAVITY
+from ..conventions import COP_MIN_LOAD_N, GRAVITY
 from ..data import Table, grf_table, write_external_loads, write_storage
 from ..errors import CollocateError
-from ..conventions import COP_MIN_LOAD_N
 from ..problem.description import problem_hash, problem_to_dict
 from ..reference import trial_knee_moments, trial_motion
 

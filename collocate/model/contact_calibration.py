@@ -115,9 +115,6 @@ def fit_sphere_offsets(model: Model, q, qd, measured_force, body_weight_n: float
     measured = np.asarray(measured_force, float)
     frames, ns = q.shape[0], len(spheres)
     v_floor = np.zeros(3) if floor_velocity is None else np.asarray(floor_velocity, float)
-    generic = ca.DM(model.sphere_positions)
-    feet = np.array(model.sphere_feet)
-    on_foot = ca.DM(np.array([feet == f for f in model.feet], float))  # nfeet x nsphere
     fy = measured[:, VERTICAL, :].T  # nfeet x frames, N
     loaded = fy > COP_MIN_LOAD_N  # nfeet x frames: where the plate's CoP counts
     limit = np.tile(100 * np.array([max_horizontal_m, max_vertical_m, max_horizontal_m]), ns)
@@ -131,15 +128,11 @@ def fit_sphere_offsets(model: Model, q, qd, measured_force, body_weight_n: float
                                                                  frame_interval_s)
     else:
         offset_cm = ca.SX.sym("offset_cm", 3, ns)
-        forces, points = model.contact_function.map(frames)(q.T, qd.T, np.tile(v_floor[:, None], frames),
-                                                             ca.repmat(generic + offset_cm / 100, 1, frames))
-        vertical = ca.reshape(forces[VERTICAL, :], ns, frames)  # column = frame
-        error = (ca.mtimes(on_foot, vertical) - ca.DM(fy)) / body_weight_n
+        r = _frame_function(model).map(frames)(*_frame_inputs(offset_cm, q, qd, data))  # (3 nfeet) x frames
+        error = r[:len(model.feet), :] / body_weight_n
         objective = ca.sumsqr(error) / error.numel() + regularization * ca.sumsqr(offset_cm)
         if cop_weight > 0 and data.cop is not None:
-            residuals = _cop_residuals_cm(vertical, points, on_foot, [ca.DM(c) for c in data.cop_horizontal],
-                                          ca.DM(data.cop_scale))
-            objective += cop_weight * sum(ca.sumsqr(r) for r in residuals) / max(1, int(loaded.sum()))
+            objective += cop_weight * ca.sumsqr(r[len(model.feet):, :]) / max(1, int(loaded.sum()))
         solver = ca.nlpsol("contact_calibration", "ipopt", {"x": ca.vec(offset_cm), "f": objective},
                            {"ipopt.print_level": 0, "print_time": False, "ipopt.sb": "yes",
                             "ipopt.hessian_approximation": "limited-memory"})
@@ -223,7 +216,8 @@ def _frame_function(model: Model, jacobians: bool = False) -> ca.Function:
 def _frame_inputs(offsets_cm, q, qd, data: _FrameData) -> list:
     frames = q.shape[0]
     cop_x, cop_z = data.cop_horizontal
-    return [ca.repmat(ca.DM(offsets_cm), 1, frames), q.T, qd.T, np.tile(data.v_floor[:, None], frames), data.fy,
+    offsets = offsets_cm if isinstance(offsets_cm, ca.SX) else ca.DM(offsets_cm)  # symbols (the NLP) or values
+    return [ca.repmat(offsets, 1, frames), q.T, qd.T, np.tile(data.v_floor[:, None], frames), data.fy,
             cop_x, cop_z, data.cop_scale]
 
 

@@ -28,6 +28,7 @@ from ..conventions import COP_MIN_LOAD_N, DEFAULT_EVENT_THRESHOLD_N, FOOT_BODY, 
 from ..data import load_trial, parse_mapping
 from .foot_path import FootOffsets, direction_of, fit_offsets, foot_frames, loaded_side, shifted_path, stance_in
 
+
 @dataclass(frozen=True)
 class Point:
     """The quantities of one collocation point (CasADi SX, unscaled, ground frame): ``q`` (n, rad/m), ``u`` (n,
