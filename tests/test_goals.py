@@ -1,9 +1,11 @@
-"""Goals (collocate.problem.goals): the centre-of-pressure tracking goal against independent references — an
-analytic case on MuJoCo's own sphere positions, and the plates' CoP in the raw GRF file after a real solve."""
+"""Goals (collocate.problem.goals): the centre-of-pressure tracking goals against independent references — an
+analytic case on MuJoCo's own sphere positions, a rigid move of the whole body that the foot-frame goal must not
+see, and the plates' CoP in the raw GRF file after a real solve."""
 
 from __future__ import annotations
 
 import json
+from types import SimpleNamespace
 
 import casadi as ca
 import mujoco
@@ -15,7 +17,7 @@ from collocate.api import solve
 from collocate.data import read_storage
 from collocate.model import load_model
 from collocate.problem import load_problem
-from collocate.problem.goals import COP_MIN_LOAD_N, CopTracking, Point
+from collocate.problem.goals import COP_MIN_LOAD_N, CopInFootTracking, CopTracking, GoalContext, Point
 
 from .conftest import ROOT
 
@@ -81,6 +83,55 @@ def test_cop_goal_is_the_squared_cop_distance(gait3d):
         point = Point(q[k], qd[k], None, None, force, moment, None)
         value = float(CopTracking.integrand(model, point, ca.DM(ref), ca.DM([1.0])))
         assert value == pytest.approx(expected, rel=1e-9)
+
+
+def _cop_goal_values(model, q, qd, ref):
+    """Per frame, (CopTracking, CopInFootTracking) integrands (weight 1) at the states q, qd and references."""
+    values = []
+    for k in range(len(q)):
+        _, force, moment = model.point_dynamics_function(q[k], qd[k], np.zeros(model.n), np.zeros(3),
+                                                         model.sphere_positions)
+        point = Point(ca.DM(q[k]), qd[k], None, None, force, moment, None)
+        values.append([float(goal.integrand(model, point, ca.DM(r[k]), ca.DM([1.0])))
+                       for goal, r in zip((CopTracking, CopInFootTracking), ref)])
+    return np.array(values)
+
+
+def test_cop_in_foot_goal_follows_the_foot_not_the_floor(gait3d):
+    """The 'measured' CoP is the simulated one at the reference states displaced by a known vector, under a load
+    1.25 × the simulated one. At the reference states both CoP goals are Σ_loaded feet (1/1.25)²·|shift|² (loaded:
+    measured vertical force above COP_MIN_LOAD_N). Then the whole
+    body is moved rigidly — 3 cm forward, 2 cm sideways and turned 20° about the vertical — which moves the
+    simulated CoP with the feet (the floor is flat and level, friction depends on velocity only): the foot-frame
+    goal must still be (1/1.25)²·|shift|² per loaded foot (its target moves with the foot, and the rocking ankles
+    make the foot frames' rotation non-trivial), while the ground-frame goal grows by the move."""
+    model = gait3d
+    q, qd = _pressed_feet(model)
+    frames = np.arange(len(q), dtype=float)
+    motion = motion_from_states(model, frames, q, qd, "right")
+    shift = {"right": np.array([0.012, 0.0, -0.007]), "left": np.array([-0.02, 0.0, 0.004])}  # m, ground frame
+    plates = {side: SimpleNamespace(force=1.25 * motion.feet[side].force, cop=motion.feet[side].cop + shift[side])
+              for side in model.feet}
+    trial = SimpleNamespace(ground_reaction=lambda side, times: plates[side])
+    ctx = GoalContext(model, lambda times: (q, qd, np.zeros_like(q)), 600.0, trial)
+    ref = [goal(1.0).reference(ctx, frames) for goal in (CopTracking, CopInFootTracking)]
+    loaded = {side: plates[side].force[:, 1] > COP_MIN_LOAD_N for side in model.feet}
+    expected = sum(loaded[side] * (1 / 1.25) ** 2 * float(shift[side] @ shift[side]) for side in model.feet)
+    assert all(loaded[side].sum() >= len(q) // 2 for side in model.feet)  # the check is not vacuous
+    np.testing.assert_allclose(_cop_goal_values(model, q, qd, ref), np.column_stack([expected, expected]),
+                               rtol=1e-9)
+
+    moved = q.copy()
+    moved[:, model.coordinate_index("pelvis_tx")] += 0.03
+    moved[:, model.coordinate_index("pelvis_tz")] += 0.02
+    moved[:, model.coordinate_index("pelvis_rotation")] += np.radians(20.0)
+    moved_motion = motion_from_states(model, frames, moved, qd, "right")
+    for side in model.feet:  # the move carries the simulated CoP (checked, not assumed) and keeps the loads
+        np.testing.assert_allclose(moved_motion.feet[side].force[:, 1], motion.feet[side].force[:, 1], rtol=1e-9)
+        assert np.min(np.linalg.norm((moved_motion.feet[side].cop - motion.feet[side].cop)[:, [0, 2]], axis=1)) > 0.005
+    values = _cop_goal_values(model, moved, qd, ref)
+    np.testing.assert_allclose(values[:, 1], expected, rtol=1e-6)
+    assert np.all((values[:, 0] > 2.0 * expected)[expected > 0])
 
 
 def _cop_rms_mm_from_files(out, data_root) -> dict:

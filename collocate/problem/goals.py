@@ -243,6 +243,23 @@ class GrfTracking(WeightedGoal):
         return forces.reshape(len(times), -1, order="F")
 
 
+def _loaded_cop_misfit(point: Point, k: int, cx, cz):
+    """|F_y·(c_sim − c)|² (N²·m²) of foot ``k`` against the floor point (cx, cz) (m, ground frame), from the
+    foot's moment about the ground origin: F_y·c_sim = (M_z, 0, −M_x) on the floor y = 0."""
+    moment, fy = point.foot_moment[:, k], point.foot_force[VERTICAL_AXIS, k]
+    return (moment[2] - fy * cx) ** 2 + (-moment[0] - fy * cz) ** 2
+
+
+def _measured_cop(trial, side: str, times) -> tuple[np.ndarray, np.ndarray]:
+    """(CoP (N, 3) m, ground frame, 0 where unloaded; ρ (N,) = 1/F_y² in 1/N² where the plate under ``side``
+    carries more than :data:`COP_MIN_LOAD_N`, else 0) of the trial at ``times`` (s)."""
+    measured = trial.ground_reaction(side, times)
+    fy = measured.force[:, VERTICAL_AXIS]
+    loaded = fy > COP_MIN_LOAD_N
+    cop = np.where(loaded[:, None], measured.cop, 0.0)
+    return cop, np.where(loaded, 1.0 / np.where(loaded, fy, 1.0) ** 2, 0.0)
+
+
 @dataclass(frozen=True)
 class CopTracking(WeightedGoal):
     """weight·Σ_feet ρ·|F_y,sim·(c_sim − c_meas)|² (m²): each foot's centre of pressure on the floor, simulated
@@ -268,20 +285,60 @@ class CopTracking(WeightedGoal):
     def integrand(cls, model, point, ref, par):
         total = 0
         for k in range(len(model.feet)):
-            moment, fy = point.foot_moment[:, k], point.foot_force[VERTICAL_AXIS, k]
             cx, cz, rho = ref[3 * k], ref[3 * k + 1], ref[3 * k + 2]
-            total = total + rho * ((moment[2] - fy * cx) ** 2 + (-moment[0] - fy * cz) ** 2)
+            total = total + rho * _loaded_cop_misfit(point, k, cx, cz)
         return par[0] * total
 
     def reference(self, ctx, times):
         columns = []
         for side in ctx.model.feet:
-            measured = ctx.trial.ground_reaction(side, times)
-            fy = measured.force[:, VERTICAL_AXIS]
-            loaded = fy > COP_MIN_LOAD_N
-            cop = np.where(loaded[:, None], measured.cop, 0.0)
-            rho = np.where(loaded, 1.0 / np.where(loaded, fy, 1.0) ** 2, 0.0)
+            cop, rho = _measured_cop(ctx.trial, side, times)
             columns += [cop[:, [0, 2]], rho[:, None]]
+        return np.hstack(columns)
+
+
+@dataclass(frozen=True)
+class CopInFootTracking(WeightedGoal):
+    """weight·Σ_feet ρ·|F_y,sim·(c_sim − c*)|² (m²): as :class:`CopTracking`, but the target c* is the plates'
+    centre of pressure carried with the simulated foot: the measured CoP is expressed in the frame of the trial's
+    own foot segment (``calcn``, at the reference coordinates) and moved back to the ground frame with the
+    simulated foot, c* = p_sim + R_sim·R_refᵀ·(c_meas − p_ref) (its horizontal x, z). The knee moments depend on
+    where the force acts relative to the leg; a ground-frame CoP goal can be met by shifting the whole body over a
+    foot whose pressure sits in the wrong place, this one only by putting the pressure where the plates saw it
+    under the foot. Not part of paper 004."""
+
+    weight: float = 0.0
+
+    key: ClassVar[str] = "cop_in_foot_tracking"
+    needs: ClassVar[tuple[str, ...]] = ("q", "foot_force", "foot_moment", "trial")
+    schema: ClassVar[dict] = weight_schema("weight·Σ_feet |CoP_sim − CoP*|² (m², horizontal) where the measured "
+                                           f"vertical force exceeds {COP_MIN_LOAD_N:g} N, CoP* the measured centre "
+                                           "of pressure carried with the simulated foot segment (its place under "
+                                           "the foot, not on the floor); not part of paper 004 (default off)", "m²")
+
+    @classmethod
+    def reference_count(cls, model):
+        return 4 * len(model.feet)  # per foot: the measured CoP in the reference foot's frame (m, 3), ρ (1/N²)
+
+    @classmethod
+    def integrand(cls, model, point, ref, par):
+        origins, rotations, _ = model.kinematics(point.q)
+        total = 0
+        for k, side in enumerate(model.feet):
+            b = model.body_id(FOOT_BODY[side])
+            rotation = ca.reshape(rotations[:, b], 3, 3).T  # ground←foot (the kinematics are row-major)
+            target = origins[:, b] + ca.mtimes(rotation, ref[4 * k:4 * k + 3])
+            total = total + ref[4 * k + 3] * _loaded_cop_misfit(point, k, target[0], target[2])
+        return par[0] * total
+
+    def reference(self, ctx, times):
+        q = ctx.reference(times)[0]
+        columns = []
+        for side in ctx.model.feet:
+            cop, rho = _measured_cop(ctx.trial, side, times)
+            origins, rotations = foot_frames(ctx.model, q, side)
+            in_foot = np.einsum("nji,nj->ni", rotations, cop - origins)  # R_refᵀ (c − p_ref), foot frame
+            columns += [np.where(rho[:, None] > 0, in_foot, 0.0), rho[:, None]]
         return np.hstack(columns)
 
 
@@ -468,7 +525,8 @@ class FootPath(Goal):
 
 
 #: every goal, in the order their integrands are summed (the YAML schema's ``goals`` section lists them)
-GOALS: tuple[type[Goal], ...] = (CoordinateTracking, GrfTracking, CopTracking, Effort, FootPath)
+GOALS: tuple[type[Goal], ...] = (CoordinateTracking, GrfTracking, CopTracking, CopInFootTracking, Effort,
+                                 FootPath)
 
 
 def goals_schema() -> dict:
@@ -495,4 +553,4 @@ def split(vector, sizes):
 
 
 __all__ = ["Point", "GoalContext", "Goal", "TrackingGroup", "CoordinateTracking", "GrfTracking", "CopTracking",
-           "Effort", "FootPath", "GOALS", "goals_schema", "goals_from_spec", "COP_MIN_LOAD_N"]
+           "CopInFootTracking", "Effort", "FootPath", "GOALS", "goals_schema", "goals_from_spec", "COP_MIN_LOAD_N"]
