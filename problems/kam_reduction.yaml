@@ -78,6 +78,14 @@ goals:
       coordinates: ["leg_{affected}"]
       weight: 100
       velocity_factor: 0.2
+  # Not in paper 004 (evidence: docs/validation.md, "The CoP under the foot"): the plates' centre of pressure,
+  # carried with the simulated foot (where under the foot the force acts, which sets the knee moments' lever arms;
+  # a ground-frame CoP goal can be met by shifting the whole body instead). Over the 15 shared stances, tracking
+  # only: knee-moment peaks within 15 % / 3 N·m of the trial's (KAM1, KAM2, KFM1, KFM2) 9, 13, 10, 1 → 10, 13, 14, 1
+  # of 15, CoP 19 → 18 mm RMS, vertical GRF 13.7 → 14.3 % BW; 3000 / 10000 gave fewer peaks within. The designs
+  # against their simulated baselines kept their KAM reductions (median 74.7 / 64.7 % against 74.0 / 65.3 %).
+  cop_in_foot_tracking:
+    weight: 1000
   # Paper 004 Eq. 1: w_e·e² for all 19 actuators, w_e = 10; affected knee flexion × f_fe = (100 N·m / peak KFM in
   # N·m)², peak KFM of the experimental trial. Not paper 004's f_add = 100: 300 (evidence: a study of the knee
   # factor 100 / 300 / 1000 on the 12 shared trials, docs/validation.md "The recommended problem"). Against the
