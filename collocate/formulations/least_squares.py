@@ -15,12 +15,18 @@ import numpy as np
 from scipy.linalg import LinAlgError, cho_solve
 
 
+#: ½|r|² below which a point where no step decreases the cost is a zero-residual optimum, not a stall: the
+#: residual is round-off (the inverse formulation started at its own nominal motion: 3e-26 with |Jᵀr|∞ 7e-10)
+ZERO_COST = 1e-20
+
+
 def levenberg_marquardt(residual_and_jacobian, residual, x0, max_iterations: int = 200, tolerance: float = 1e-8,
                         gradient_tolerance: float = 1e-10) -> dict:
     """Minimize ½|r(x)|². ``residual_and_jacobian(x) -> (r, J)``, ``residual(x) -> r``. Stops when the relative
     decrease of the cost or the relative step falls below ``tolerance``, or |Jᵀr|∞ below ``gradient_tolerance``
-    × (1 + cost). Returns ``x``, ``cost`` (½|r|²), ``success``, ``status``, ``iterations`` (Jacobian
-    evaluations) and ``evaluations`` (residual evaluations)."""
+    × (1 + cost), or (success too) when no step decreases a cost already below :data:`ZERO_COST`. Returns ``x``,
+    ``cost`` (½|r|²), ``success``, ``status``, ``iterations`` (Jacobian evaluations) and ``evaluations``
+    (residual evaluations)."""
     x = np.asarray(x0, float).copy()
     r, J = residual_and_jacobian(x)
     cost = 0.5 * float(r @ r)
@@ -63,7 +69,7 @@ def levenberg_marquardt(residual_and_jacobian, residual, x0, max_iterations: int
         else:
             mu, nu = mu * nu, nu * 2
             if mu > 1e20:
-                status = "stalled: no decrease"
+                status = "success: zero residual" if cost <= ZERO_COST else "stalled: no decrease"
                 break
     return {"x": x, "cost": cost, "success": status.startswith("success"), "status": status,
             "iterations": iterations, "evaluations": evaluations}
