@@ -15,7 +15,7 @@ weights:
   goals.tracking[2].weight: [10, 1000]       # legs
   goals.effort.weight: [1, 100]              # torques (excitation²)
   goals.grf_tracking.weight: [1, 1000]       # (GRF / body weight)²
-  goals.cop_tracking.weight: [10, 10000]     # m²
+  goals.cop_in_foot_tracking.weight: [10, 10000]  # m², the CoP under the (moved) foot
 
 participant:
   name: opencap_subject4

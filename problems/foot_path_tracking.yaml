@@ -31,6 +31,9 @@ trial:
 
 contact_calibration:
   enabled: true
+  # as problems/kam_reduction.yaml: the fit matches the plates' CoP too (walking1, heading 0: KAM 19.2 / 21.7 →
+  # 32.3 / 23.6 N·m against the plates' 31.2 / 17.7; stance CoP 37 → 16 mm RMS; docs/calibration.md)
+  cop_weight: 0.01
 
 window:
   stance: 0
@@ -58,7 +61,10 @@ goals:
     weight: 10
   grf_tracking:
     weight: 10               # (force / body weight)²
-  cop_tracking:
+  # paper 002's "centre of pressure change relative to the foot" (method.md §4): the plates' CoP carried with the
+  # simulated foot, so that a moved foot path moves the pressure with the foot (a ground-frame CoP goal would hold
+  # it where the natural foot stood)
+  cop_in_foot_tracking:
     weight: 100              # m²
   # paper 000: the foot path's weight is fixed (per m² and rad²); its offsets (heading_deg, mediolateral_m,
   # anteroposterior_m, default 0) or offsets_from are given by --set or by the calibration

@@ -126,9 +126,15 @@ def test_offsets_and_offsets_from_exclude_each_other(shared_data, tmp_path):
 def test_toe_out_target_gives_the_foot_progression_angle(shared_data, tmp_path, path):
     """Must-show (issue 20): a +15° toe-out target on walking1 changes the solution's foot progression angle
     (summary.json's analysis, from the solved motion) by 15 ± 2°, in either formulation (the inverse one moves
-    its own foot-path target by goals.foot_path's offsets)."""
-    problem = load_problem(path, _trial_sets(shared_data, "walking1") + ["goals.foot_path.heading_deg=15"])
-    solution = solve(problem, tmp_path / "out", verbose=False)
-    assert solution.success
-    summary = json.loads((tmp_path / "out" / "summary.json").read_text())
-    assert summary["analysis"]["foot_progression_angle_deg"]["change"] == pytest.approx(15.0, abs=2.0)
+    its own foot-path target by goals.foot_path's offsets). The change is against the same problem without the
+    offsets (heading 0): the same model, contact and mesh, whose own angle differs from the trial's (collocation:
+    by 1.8°, measured 2026-12-20, with the contact fit's CoP term)."""
+    angles = {}
+    for heading in (0, 15):
+        problem = load_problem(path, _trial_sets(shared_data, "walking1") + [f"goals.foot_path.heading_deg={heading}"])
+        solution = solve(problem, tmp_path / f"heading{heading}", verbose=False)
+        assert solution.success
+        summary = json.loads((tmp_path / f"heading{heading}" / "summary.json").read_text())
+        angles[heading] = summary["analysis"]["foot_progression_angle_deg"]["post"]
+    assert angles[15] - angles[0] == pytest.approx(15.0, abs=2.0)
+    assert abs(angles[0] - summary["analysis"]["foot_progression_angle_deg"]["pre"]) < 3.0  # near the trial's
