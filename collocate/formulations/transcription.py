@@ -251,7 +251,10 @@ def point_kernel(model: Model, goal_types: tuple = (), family: bool = False) -> 
     point = Point(q, u, a, e, force, moment, body_weight)
     terms = [g.integrand(model, point, r, p)
              for g, r, p in zip(goal_types, split(ref, ref_sizes), split(goal_par, par_sizes))]
-    return ca.Function("point", [xs, ref, par], [rows, *terms], ["x", "ref", "par"],
+    # one graph for the dynamics and the goals: a goal that recomputes the model's kinematics (the foot frames of
+    # cop_in_foot_tracking) shares the dynamics' nodes instead of repeating them (RCNL, its point Hessian 555,409 →
+    # 513,297 SX instructions; 504,516 without the goal)
+    return ca.Function("point", [xs, ref, par], ca.cse([rows, *terms]), ["x", "ref", "par"],
                        ["dynamics", *(g.key for g in goal_types)])
 
 
