@@ -100,11 +100,11 @@ def _cop_goal_values(model, q, qd, ref):
 def test_cop_in_foot_goal_follows_the_foot_not_the_floor(gait3d):
     """The 'measured' CoP is the simulated one at the reference states displaced by a known vector, under a load
     1.25 × the simulated one. At the reference states both CoP goals are Σ_loaded feet (1/1.25)²·|shift|² (loaded:
-    measured vertical force above COP_MIN_LOAD_N). Then the whole
-    body is moved rigidly — 3 cm forward, 2 cm sideways and turned 20° about the vertical — which moves the
-    simulated CoP with the feet (the floor is flat and level, friction depends on velocity only): the foot-frame
-    goal must still be (1/1.25)²·|shift|² per loaded foot (its target moves with the foot, and the rocking ankles
-    make the foot frames' rotation non-trivial), while the ground-frame goal grows by the move."""
+    measured vertical force above COP_MIN_LOAD_N). Then the whole body is moved rigidly — 3 cm forward, 2 cm
+    sideways and turned 20° about the vertical — which moves the simulated CoP with the feet (the floor is flat and
+    level, friction depends on velocity only): the foot-frame goal must still be (1/1.25)²·|shift|² per loaded foot
+    (its target moves with the foot, and the rocking ankles make the foot frames' rotation non-trivial), while the
+    ground-frame goal grows by the move."""
     model = gait3d
     q, qd = _pressed_feet(model)
     frames = np.arange(len(q), dtype=float)

@@ -27,17 +27,17 @@ def test_finds_scipys_minimum_of_a_nonlinear_problem():
     np.testing.assert_allclose(out["x"], reference.x, atol=1e-6)
 
 
-@pytest.mark.parametrize("seed", [0, 2, 4])
+@pytest.mark.parametrize("seed", [3, 4, 5])
 def test_a_start_at_a_zero_residual_optimum_is_a_success(seed):
-    """A consistent linear system J x = b started at its solution: the residual is round-off (½|r|² ~ 1e-23)
-    while |Jᵀr|∞ ~ 1e-8 is above the gradient test, and no step can lower the cost. Before ZERO_COST these seeds
-    ended 'stalled: no decrease' (measured), as the inverse formulation did at its own nominal motion."""
+    """A linear system J x = b started at its solution, b off by 1e-12 (round-off size): ½|r|² ~ 3e-23 while
+    |Jᵀr|∞ ~ 3e-8 is above the gradient test, and no step lowers the cost beyond round-off. Before ZERO_COST these
+    seeds ended 'stalled: no decrease' here (measured), as the inverse formulation did at its own nominal motion."""
     rng = np.random.default_rng(seed)
     J = 3000.0 * rng.standard_normal((50, 5))
     solution = rng.standard_normal(5)
-    b = sum(J[:, j] * solution[j] for j in range(5))  # summed in another order than J @ x: round-off remains
+    b = J @ solution + 1e-12 * rng.standard_normal(50)
     residual = lambda x: J @ x - b  # noqa: E731
-    assert 0 < 0.5 * float(residual(solution) @ residual(solution)) < 1e-20
+    assert 1e-24 < 0.5 * float(residual(solution) @ residual(solution)) < 1e-20
     out = levenberg_marquardt(lambda x: (residual(x), J), residual, solution)
     assert out["success"], out["status"]
     np.testing.assert_allclose(out["x"], solution, rtol=0, atol=1e-12)
