@@ -7,6 +7,7 @@ import math
 import shutil
 from pathlib import Path
 
+import casadi as ca
 import numpy as np
 import pytest
 import yaml
@@ -164,6 +165,19 @@ def test_set_overrides_any_field_with_yaml_values(tmp_path, monkeypatch):
     assert p.solver["linear_solver"] == "ma57" and p.window == Window(start=0.5, end=1.25)
 
 
+def test_yaml_booleans_reach_ipopt_as_its_yes_and_no(tmp_path):
+    """YAML reads ``yes`` as a boolean, and Ipopt's yes/no options take the strings: CasADi's own type check
+    fails on True (an assertion from inside nlpsol) unless the file reader hands Ipopt "yes"."""
+    p = load_problem(write_problem(tmp_path), ["solver.ipopt.print_timing_statistics=yes",
+                                               "solver.ipopt.warm_start_init_point=false"])
+    assert p.solver["print_timing_statistics"] == "yes" and p.solver["warm_start_init_point"] == "no"
+    x = ca.SX.sym("x")
+    ca.nlpsol("s", "ipopt", {"x": x, "f": x ** 2}, {"ipopt": {**p.solver, "print_level": 0, "sb": "yes"},
+                                                     "print_time": False})
+    with pytest.raises(RuntimeError, match="type mismatch"):  # what the reader protects the user from
+        ca.nlpsol("s", "ipopt", {"x": x, "f": x ** 2}, {"ipopt": {"print_timing_statistics": True}})
+
+
 def test_paths_are_relative_to_the_problem_file_and_never_absolute_in_outputs(tmp_path, monkeypatch):
     write_trial(tmp_path / "data")
     text = BASE.replace("ik: ik.mot", "ik: ../data/ik.mot").replace("grf: grf.mot", "grf: ../data/grf.mot")
@@ -252,6 +266,14 @@ MISTAKES = {  # kind: (old, new, stage, field, line marker, words the message mu
     "non-positive KFM bound": ("relative_to_data:", "knee_flexion_moment_max_pct: 0\n  relative_to_data:", "load",
                                "bounds.knee_flexion_moment_max_pct", "knee_flexion_moment_max_pct",
                                ["expected a number > 0", "got 0"]),
+    "unknown Ipopt option": ("mesh:", "solver:\n  ipopt: {mu_stratgy: adaptive}\nmesh:", "load",
+                             "solver.ipopt.mu_stratgy", "mu_stratgy", ["Ipopt has no option 'mu_stratgy'"]),
+    "Ipopt option of the wrong type": ("mesh:", "solver:\n  ipopt: {acceptable_tol: small}\nmesh:", "load",
+                                       "solver.ipopt.acceptable_tol", "acceptable_tol",
+                                       ["Ipopt's acceptable_tol does not take 'small'"]),
+    "Ipopt setting it does not offer": ("mesh:", "solver:\n  ipopt: {mu_strategy: fast}\nmesh:", "load",
+                                        "solver.ipopt.mu_strategy", "mu_strategy",
+                                        ["Ipopt rejects mu_strategy = 'fast'"]),
     "mesh finer than data": ("interval_s: 0.01", "interval_s: 0.005", "trial", "mesh.interval_s", "interval_s",
                              ["0.005 s is finer than the IK sampling interval 0.01 s", "≥ 0.01 s"]),
     "window outside data": ("mesh:", "window: {start_s: 1.5,\n  end_s: 2.5}\nmesh:", "trial", "window.end_s", "end_s",

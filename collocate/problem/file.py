@@ -29,6 +29,7 @@ from ..data.processing import FilterSpec
 from ..errors import DataError, ProblemError, display_path
 from .goals import goals_from_spec
 from .inverse import InverseSettings
+from .ipopt_options import ipopt_option_problem, ipopt_value
 from ..model.model import Model, load_model
 from ..osim.importer import import_osim
 from .description import Problem, Window
@@ -411,11 +412,15 @@ class _Builder:
 
     def solver(self, spec: dict) -> dict:
         options = {ipopt: spec[key] for key, ipopt in SOLVER_KEYS.items()}
-        for name in spec["ipopt"]:
+        extra = {name: ipopt_value(value) for name, value in spec["ipopt"].items()}
+        for name, value in extra.items():
             if name in options:
                 key = next(k for k, v in SOLVER_KEYS.items() if v == name)
                 raise self.error(f"solver.ipopt.{name}", f"{name} is set by solver.{key}; give it there")
-        return {**options, **spec["ipopt"]}
+            problem = ipopt_option_problem(name, value)
+            if problem:
+                raise self.error(f"solver.ipopt.{name}", problem)
+        return {**options, **extra}
 
     def build(self, raw: dict) -> Problem:
         data = fill_defaults(SCHEMA, copy.deepcopy(raw))
