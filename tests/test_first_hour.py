@@ -18,7 +18,7 @@ from collocate.analysis import figures, report
 from collocate.cli import main
 from collocate.data import DataWarning, load_trial, read_storage
 from collocate.errors import ProblemError
-from collocate.formulations.ipopt import run_ipopt
+from collocate.formulations.ipopt import ipopt_exit_message, run_ipopt
 from collocate.problem import load_problem, resolve
 from collocate.problem.file import load_problem_model, load_problem_trial, transient_warnings, window_times
 
@@ -109,6 +109,13 @@ def test_4_5_quiet_run_prints_the_result_line_and_refuses_to_overwrite(shared_da
     assert code == 1  # 3 iterations: not converged, outputs written all the same
     lines = [line for line in printed.out.strip().splitlines() if not line.startswith("warning: ")]
     assert len(lines) == 2 and "after 3 iterations" in lines[0] and lines[1] == f"outputs in {out}"
+    # a failed solve says so and why, and claims no outcome for its last iterate
+    assert "no solution (Maximum Number of Iterations Exceeded): the outputs are Ipopt's last iterate" in lines[0]
+    assert "KFM peaks within +5 %" not in lines[0] and "not paper 004's outcome" not in lines[0]
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["solver_message"] == "Maximum Number of Iterations Exceeded"
+    assert any(w.startswith("the simulated baseline did not converge (Maximum_Iterations_Exceeded)")
+               for w in summary["warnings"])  # its baseline had 3 iterations too
     warned = [line for line in printed.out.splitlines() if line.startswith("warning: ")]
     assert warned == [f"warning: {w}" for w in json.loads((out / "summary.json").read_text())["warnings"]]
     assert "This is Ipopt" not in printed.out
@@ -243,3 +250,18 @@ def test_report_shows_every_warning_of_the_runs(two_schemes):
             assert html.escape(warning) in text or warning in text
             shown += 1
     assert shown >= 2  # 3 iterations from the IK guess: the stance foot's fit is far from the plates
+
+
+def test_ipopt_exit_message_names_what_ended_the_run(tmp_path):
+    """A real Ipopt log: a linear solver whose library this machine lacks (casadi's wheel has no HSL) ends the run
+    before its first iteration; the message names the library, not just "Invalid_Option"."""
+    x = ca.SX.sym("x")
+    log = tmp_path / "ipopt.log"
+    solver = ca.nlpsol("s", "ipopt", {"x": x, "f": (x - 1) ** 2},
+                       {"ipopt": {"linear_solver": "ma27", "print_level": 0, "sb": "yes", "output_file": str(log),
+                                  "file_print_level": 5}, "print_time": False, "error_on_fail": False})
+    solver(x0=0)
+    if solver.stats()["return_status"] != "Invalid_Option":
+        pytest.skip("this Ipopt has HSL's MA27")
+    message = ipopt_exit_message(log)
+    assert message.startswith("Library loading failure: ") and "libhsl" in message

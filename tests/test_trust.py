@@ -3,7 +3,9 @@ where their data are: tests/test_goals.py, tests/test_contact_calibration.py, te
 
 from __future__ import annotations
 
-from collocate.analysis.trust import untracked_change_warnings
+import types
+
+from collocate.analysis.trust import unfinished_baseline_warnings, untracked_change_warnings
 
 NAMES = ["hip_flexion_r", "knee_angle_r", "knee_adduction_r", "ankle_angle_r"]
 MEASURED = ["hip_flexion_r", "knee_angle_r", "ankle_angle_r"]  # the IK has no knee adduction
@@ -17,3 +19,15 @@ def test_largest_change_in_a_coordinate_the_ik_lacks_warns():
 def test_largest_change_in_a_measured_coordinate_does_not_warn():
     assert untracked_change_warnings(NAMES, [3.1, -0.9, 2.6, 0.2], MEASURED) == []
     assert untracked_change_warnings(NAMES, [0.1, 0.2, 0.9, 0.1], MEASURED) == []  # below 1°: no design change
+
+
+def test_a_simulated_baseline_that_did_not_converge_warns():
+    """(The warning on a real solve whose baseline stopped at 3 iterations: tests/test_first_hour.py, test_4_5.)"""
+    unfinished = types.SimpleNamespace(success=False, status="Maximum_Iterations_Exceeded")
+    found = unfinished_baseline_warnings(unfinished)
+    assert len(found) == 1 and "did not converge (Maximum_Iterations_Exceeded)" in found[0]
+
+
+def test_a_converged_or_absent_simulated_baseline_does_not_warn():
+    assert unfinished_baseline_warnings(types.SimpleNamespace(success=True, status="Solve_Succeeded")) == []
+    assert unfinished_baseline_warnings(None) == []

@@ -57,3 +57,13 @@ def untracked_change_warnings(names, delta_deg, measured_names) -> list[str]:
         return []
     return [f"the largest change ({np.asarray(delta_deg, float)[k]:+.1f}° mean over the window) is in {names[k]}, "
             "a coordinate the trial's IK does not have (added on import): it is the model's, not a measured one"]
+
+
+def unfinished_baseline_warnings(baseline) -> list[str]:
+    """The simulated baseline's solve (a :class:`~collocate.formulations.solution.Solution`, or None) did not
+    succeed: the changes reported against it compare with an unfinished solve."""
+    if baseline is None or baseline.success:
+        return []
+    return [f"the simulated baseline did not converge ({baseline.status}): the changes against it compare with an "
+            "unfinished solve; those against the measured trial stand beside them (solver.max_iterations, "
+            "solver.tolerance)"]

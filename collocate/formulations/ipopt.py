@@ -11,6 +11,7 @@ import resource
 import sys
 import time
 from dataclasses import dataclass, field
+from pathlib import Path
 
 import casadi as ca
 import numpy as np
@@ -43,6 +44,7 @@ class IpoptResult:
     timing: dict = field(default_factory=dict)
     lam_g: np.ndarray | None = None  # constraint multipliers (of the scaled rows)
     lam_x: np.ndarray | None = None  # bound multipliers (of the scaled variables)
+    message: str = ""  # Ipopt's own last words (its log's EXIT line and exception message; "" without a log)
 
 
 class IterationCallback(ca.Callback):
@@ -128,7 +130,22 @@ def run_ipopt(tr, options: dict | None = None, log_file: str | os.PathLike | Non
     return IpoptResult(np.array(sol["x"]).ravel(), stats.get("return_status", "unknown"),
                        bool(stats.get("success", False)), int(stats.get("iter_count", -1)), elapsed,
                        float(sol["f"]), stats, t0 - t_setup, ipopt_timing(log_file) if log_file else {},
-                       np.array(sol["lam_g"]).ravel(), np.array(sol["lam_x"]).ravel())
+                       np.array(sol["lam_g"]).ravel(), np.array(sol["lam_x"]).ravel(),
+                       ipopt_exit_message(log_file) if log_file else "")
+
+
+def ipopt_exit_message(log_file: str | os.PathLike) -> str:
+    """Ipopt's last words in its log: the EXIT line's text, after the message of the exception that ended the
+    run if one did (e.g. "Library loading failure: libhsl.so: cannot open shared object file: ...")."""
+    try:
+        lines = Path(log_file).read_text(encoding="utf-8", errors="replace").splitlines()
+    except OSError:
+        return ""
+    exit_line = next((line.removeprefix("EXIT:").strip().rstrip(".") for line in reversed(lines)
+                      if line.startswith("EXIT:")), "")
+    cause = next((line.split(":", 1)[1].strip() for line in lines if line.strip().startswith("Exception message:")),
+                 "")
+    return f"{exit_line}: {cause}" if exit_line and cause else exit_line or cause
 
 
 def peak_memory_mb() -> float:

@@ -60,6 +60,7 @@ class Solution:
     #: the same OCP without the design's knee penalties, on the same points (a Solution; None: not solved or the
     #: problem has no knee penalties)
     simulated_baseline: object = None
+    solver_message: str = ""  # Ipopt's own last words (its log's EXIT line; why it stopped when it failed)
     _memo: dict = field(default_factory=dict, repr=False, compare=False)  # derived tables, computed once
 
     def _once(self, key: str, compute):
@@ -78,7 +79,7 @@ class Solution:
         return cls(setup, tr, tr.times, values["q"], values["u"], values["a"], values["e"], result.status,
                    result.success, result.iterations, result.objective,
                    terms, build_seconds, result.solve_seconds, peak_memory_mb,
-                   violated, profile or {})
+                   violated, profile or {}, solver_message=result.message)
 
     @property
     def model(self):
@@ -88,7 +89,8 @@ class Solution:
     def warnings(self) -> list:
         """Why the result may not be trusted, as sentences: the build's (:attr:`CollocationProblem.warnings`: trial
         data, filter transient, contact calibration at its limits), then the result's (stance-foot GRF or CoP far
-        from the plates, the largest change in a coordinate the IK lacks; :mod:`collocate.analysis.trust`)."""
+        from the plates, the largest change in a coordinate the IK lacks, a simulated baseline that did not converge;
+        :mod:`collocate.analysis.trust`)."""
         return list(self.setup.warnings) + self._once("result_warnings", self._result_warnings)
 
     def _result_warnings(self) -> list:
@@ -97,7 +99,8 @@ class Solution:
         change = np.degrees(np.mean(self.q[:, hinge] - self.setup.ocp.reference(self.times)[0][:, hinge], axis=0))
         return (trust.grf_fit_warnings(self.tracking_quality(), side)
                 + trust.untracked_change_warnings([self.model.coordinate_names[i] for i in hinge], change,
-                                                  self.setup.trial.coordinate_names))
+                                                  self.setup.trial.coordinate_names)
+                + trust.unfinished_baseline_warnings(self.simulated_baseline))
 
     @property
     def mesh(self) -> np.ndarray:
@@ -201,6 +204,9 @@ class Solution:
             verdict += " (bounds.knee_flexion_moment_max_pct bounds the KFM peaks)"
         head = (f"{self.status} after {self.iterations} iterations in {self.solve_seconds:.1f} s "
                 f"(build {self.build_seconds:.1f} s)")
+        if not self.success:
+            why = f" ({self.solver_message})" if self.solver_message else ""
+            verdict = f"no solution{why}: the outputs are Ipopt's last iterate, not a result"
         measured = f"KAM {fmt(peaks['kam_peaks_nm'])}, KFM {fmt(peaks['kfm_peaks_nm'])}"
         if versus is None:
             return f"{head}; against the measured trial: {measured}; {verdict}"
@@ -260,7 +266,7 @@ def save_points(solution: Solution, path: Path) -> None:
     meta = {"status": solution.status, "success": bool(solution.success), "iterations": int(solution.iterations),
             "objective": float(solution.objective), "terms": solution.terms,
             "build_seconds": float(solution.build_seconds), "solve_seconds": float(solution.solve_seconds),
-            "peak_memory_mb": float(solution.peak_memory_mb)}
+            "peak_memory_mb": float(solution.peak_memory_mb), "solver_message": solution.solver_message}
     np.savez(path, times=solution.times, q=solution.q, u=solution.u, a=solution.a, e=solution.e,
              meta=np.array(json.dumps(meta)))
 
@@ -283,7 +289,8 @@ def load_points(setup, path: Path) -> Solution:
                              source=str(path))
     return Solution(setup, setup.transcription, arrays["times"], arrays["q"], arrays["u"], arrays["a"], arrays["e"],
                     meta["status"], meta["success"], meta["iterations"], meta["objective"], meta["terms"],
-                    meta["build_seconds"], meta["solve_seconds"], meta["peak_memory_mb"])
+                    meta["build_seconds"], meta["solve_seconds"], meta["peak_memory_mb"],
+                    solver_message=meta.get("solver_message", ""))
 
 
 def check_output_folder(out: Path, overwrite: bool = False) -> None:
@@ -425,6 +432,7 @@ def summary_dict(solution: Solution, log: Path | None = None) -> dict:
         "status": "success" if solution.success else solution.status,
         "warnings": solution.warnings,
         "solver_status": solution.status,
+        "solver_message": solution.solver_message,
         "iterations": solution.iterations,
         "objective": solution.objective,
         "objective_terms": solution.terms,
