@@ -11,6 +11,7 @@ import pytest
 import yaml
 from scipy.stats import qmc
 
+from collocate.api import solve
 from collocate.calibration import calibrate, load_calibration
 from collocate.calibration.method import cross_validation, fit_surrogates, surrogate_minimum
 from collocate.cli import main
@@ -107,3 +108,33 @@ def test_small_calibration_end_to_end(tmp_path, shared_data, capsys):
 
     with pytest.raises(CollocateError, match="another calibration"):
         calibrate(load_calibration(with_test), out)
+
+
+def test_change_prediction_adds_the_simulated_change_to_the_measured_natural_peaks(tmp_path, shared_data):
+    """``prediction: change``: per weight sample two inner solves, toward the modified foot path and on the natural
+    trial's own (offsets 0); the baseline's peaks are those of the inner problem solved by hand with no offsets,
+    and the prediction is the natural trial's measured peaks plus the change between the two solves. A folder of
+    the absolute calibration is refused (another key)."""
+    data = _shipped(shared_data)
+    data.update(set=["mesh.interval_s=0.03", "solver.max_iterations=200"], test_on=[], prediction="change",
+                search={"method": "lhs", "samples": 2, "seed": 3}, workers=2)
+    path = _write(tmp_path, data)
+    out = tmp_path / "cal"
+    result = calibrate(load_calibration(path), out)
+    entry = result["calibrate_on"]
+    assert result["prediction"] == "change" and result["inner_solves"] == 4
+    peaks = entry["kam_peaks_nm"]
+    natural = entry["naive"]["kam_peaks_nm"]  # the natural trial's measured peaks
+    assert peaks["predicted"] == pytest.approx([n + s - b for n, s, b in zip(natural, peaks["simulated"],
+                                                                           peaks["baseline"])])
+    assert peaks["simulated"] != pytest.approx(peaks["baseline"], abs=0.05)  # the toe-out foot path moved the KAM
+    walking1 = data["calibrate_on"]["natural"]
+    by_hand = solve(data["inner_problem"], None, [
+        f"model.path={data['participant']['model']}", "participant.mass_kg=62.6", "participant.height_m=1.68",
+        "participant.affected_side=left", f"trial.ik={walking1['ik']}", f"trial.grf={walking1['grf']}",
+        f"trial.mapping={walking1['mapping']}", *data["set"],
+        *(f"{k}={v}" for k, v in result["weights"].items())], verbose=False, simulated_baseline=False)
+    assert peaks["baseline"] == pytest.approx(by_hand.peak_summary()["kam_peaks_nm"]["post"], rel=1e-4)
+    data["prediction"] = "absolute"
+    with pytest.raises(CollocateError, match="another calibration"):
+        calibrate(load_calibration(_write(tmp_path, data, "absolute.yaml")), out)

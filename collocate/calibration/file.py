@@ -16,7 +16,7 @@ from jsonschema import Draft202012Validator
 
 from ..errors import ProblemError, display_path
 from ..problem.file import fill_defaults, load_problem, read_yaml, validate_document, where
-from ..problem.goals import FootPath
+from ..problem.goals import FOOT_PATH_OFFSET_KEYS, FootPath
 from ..study.file import absolute_sets, trial_overrides
 from .schema import SCHEMA
 
@@ -55,20 +55,24 @@ class Calibration:
     infill_per_round: int
     seed: int
     workers: int
+    prediction: str = "absolute"  # "absolute" | "change" (calibration/schema.py)
     locations: dict = field(default_factory=dict, compare=False, repr=False)
 
     def error(self, path: str, message: str) -> ProblemError:
         return ProblemError(message, self.source, where(self.locations, path))
 
-    def pair_overrides(self, pair: Pair, trial: dict) -> list[str]:
+    def pair_overrides(self, pair: Pair, trial: dict, own_foot_path: bool = False) -> list[str]:
         """The inner problem's overrides for ``trial`` (one of ``pair``'s) with the foot path fitted to the pair's
-        modified trial; the weights come after these."""
+        modified trial, or (``own_foot_path``) on the trial's own foot path, every offset 0: the baseline of a
+        ``prediction: change`` calibration. The weights come after these."""
+        base = os.path.dirname(self.source)
+        sets = trial_overrides(base, self.participant, trial, self.inner_problem) + list(self.sets)
+        if own_foot_path:
+            return sets + [f"goals.foot_path.{key}=0" for key in FOOT_PATH_OFFSET_KEYS]
         modified = pair.modified
         source = {"ik": modified["ik"], "grf": modified["grf"]}
         if "mapping" in modified:
             source["mapping"] = modified["mapping"]
-        base = os.path.dirname(self.source)
-        sets = trial_overrides(base, self.participant, trial, self.inner_problem) + list(self.sets)
         return sets + [f"goals.foot_path.offsets_from={json.dumps(source)}"]
 
     def weight_overrides(self, weights: dict) -> list[str]:
@@ -132,7 +136,7 @@ def load_calibration(path: str | os.PathLike) -> Calibration:
         test_on=tuple(pairs[1:]), sets=tuple(absolute_sets(base, data["set"])), method=data["search"]["method"],
         samples=int(data["search"]["samples"]), infill_rounds=int(data["search"]["infill_rounds"]),
         infill_per_round=int(data["search"]["infill_per_round"]), seed=int(data["search"]["seed"]),
-        workers=int(data["workers"]), locations=locations)
+        workers=int(data["workers"]), prediction=data["prediction"], locations=locations)
     _check_inner(cal)
     return cal
 

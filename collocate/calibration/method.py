@@ -8,7 +8,10 @@ hypercube of w (``scipy.stats.qmc``, on the weights' log scale), a Gaussian-proc
 verified by true inner solves and added to the samples, round after round until the best verified E stops
 improving (by 1 %). ``search.method: lhs`` takes the best verified sample of a plain Latin hypercube instead (the
 search without a surrogate). The calibrated w then predicts each ``test_on`` pair's modified KAM peaks with one
-inner solve each. Inner solves run as jobs of the study runner (:func:`collocate.study.run_study`): in parallel,
+inner solve each. With ``prediction: change`` every prediction is the natural trial's measured peaks plus the
+change the inner problem predicts (the solve toward the modified foot path minus the same problem on the natural
+trial's own foot path), so that the model's error on the natural trial cancels. Inner solves run as jobs of the
+study runner (:func:`collocate.study.run_study`): in parallel,
 cached by key under ``DIR/inner``, resumable.
 """
 
@@ -34,6 +37,7 @@ from ..analysis.mechanics import peaks
 from ..errors import CollocateError, display_path
 from ..problem.file import load_problem_model, load_problem_trial, window_times
 from ..problem.foot_path import stance_in
+from ..problem.goals import FOOT_PATH_OFFSET_KEYS
 from ..reference import trial_knee_moments
 from ..study import Study, run_study
 from ..study.file import Job, keyed_jobs, problem_name
@@ -87,38 +91,59 @@ def to_unit(cal: Calibration, weights: dict) -> np.ndarray:
 # ---- inner solves through the study runner -----------------------------------------------------------------------
 
 class Inner:
-    """Runs inner solves as study jobs under ``out/inner`` and remembers each one's outcome."""
+    """Runs inner solves as study jobs under ``out/inner`` and remembers each one's outcome. ``natural_peaks``:
+    each pair's (by its field) natural trial's measured KAM peaks (N·m), which a ``prediction: change``
+    calibration adds the predicted change to."""
 
-    def __init__(self, cal: Calibration, out: Path, workers: int):
+    def __init__(self, cal: Calibration, out: Path, workers: int, natural_peaks: dict | None = None):
         self.cal, self.out, self.workers = cal, out / INNER, workers
+        self.natural_peaks = natural_peaks or {}
         self.solved = 0  # inner solves run (not taken from the cache) by this process
         self.records: list = []
 
-    def job(self, pair: Pair, trial: dict, weights: dict) -> Job:
-        sets = self.cal.pair_overrides(pair, trial) + self.cal.weight_overrides(weights)
+    def job(self, pair: Pair, trial: dict, weights: dict, own_foot_path: bool = False) -> Job:
+        sets = self.cal.pair_overrides(pair, trial, own_foot_path) + self.cal.weight_overrides(weights)
+        variant = {**weights, **({f"goals.foot_path.{k}": 0 for k in FOOT_PATH_OFFSET_KEYS} if own_foot_path else {})}
         return Job(self.cal.participant["name"], trial["name"], problem_name(self.cal.inner_problem),
-                   self.cal.inner_problem, dict(weights), tuple(sets), pair.field)
+                   self.cal.inner_problem, variant, tuple(sets), pair.field)
 
     def run(self, items: list, kind: str) -> list[dict]:
-        """Solve each (pair, weights) of ``items`` on the pair's natural trial, in parallel; one record each: its
-        weights, the predicted KAM peaks (N·m; None when the solve failed), status and result folder (relative
-        to DIR)."""
-        jobs = keyed_jobs([self.job(pair, pair.natural, w) for pair, w in items])
-        study = Study(name=f"{self.cal.name}-inner", source=self.cal.source, jobs=tuple(jobs), workers=self.workers,
-                      simulated_baseline=False, warm_start=False, participants=(self.cal.participant["name"],))
-        run = run_study(study, self.out, workers=self.workers, progress=False, report=False)
+        """Solve each (pair, weights) of ``items`` on the pair's natural trial, in parallel (with ``prediction:
+        change`` also on the natural trial's own foot path); one record each: its weights, the predicted KAM peaks
+        (N·m; None when a solve failed), status, result folder (relative to DIR) and, for a change, the two
+        solves' own peaks (``simulated_nm``, ``baseline_nm``) and the baseline's folder."""
+        change = self.cal.prediction == "change"
+        jobs = []
+        for pair, w in items:
+            jobs += [self.job(pair, pair.natural, w)] + ([self.job(pair, pair.natural, w, True)] if change else [])
+        study = Study(name=f"{self.cal.name}-inner", source=self.cal.source, jobs=tuple(keyed_jobs(jobs)),
+                      workers=self.workers, simulated_baseline=False, warm_start=False,
+                      participants=(self.cal.participant["name"],))
+        records = iter(run_study(study, self.out, workers=self.workers, progress=False, report=False).records)
         out = []
-        for (pair, weights), record in zip(items, run.records):
-            entry = {"weights": weights, "kind": kind, "pair": pair.field, "status": record["status"],
-                     "predicted_nm": None, "result_dir": None, "cached": bool(record.get("cached"))}
-            if record["status"] == "success":
-                summary = json.loads((self.out / record["result_dir"] / "summary.json").read_text())
-                entry.update(predicted_nm=[float(v) for v in summary["kam_peaks_nm"]["post"]],
-                             result_dir=f"{INNER}/{record['result_dir']}")
+        for pair, weights in items:
+            solves = [next(records) for _ in range(2 if change else 1)]
+            failed = next((r for r in solves if r["status"] != "success"), None)
+            entry = {"weights": weights, "kind": kind, "pair": pair.field,
+                     "status": failed["status"] if failed else "success", "predicted_nm": None, "result_dir": None,
+                     "cached": all(r.get("cached") for r in solves), "solves": len(solves),
+                     "solves_run": sum(not r.get("cached") for r in solves)}
+            if failed is None:
+                simulated, *baseline = [self._peaks(r) for r in solves]
+                entry.update(predicted_nm=simulated, result_dir=f"{INNER}/{solves[0]['result_dir']}")
+                if change:
+                    natural = self.natural_peaks[pair.field]
+                    entry.update(predicted_nm=[n + s - b for n, s, b in zip(natural, simulated, baseline[0])],
+                                 simulated_nm=simulated, baseline_nm=baseline[0],
+                                 baseline_dir=f"{INNER}/{solves[1]['result_dir']}")
             out.append(entry)
-        self.solved += sum(not r["cached"] for r in out)
+        self.solved += sum(r["solves_run"] for r in out)
         self.records += out
         return out
+
+    def _peaks(self, record: dict) -> list:
+        summary = json.loads((self.out / record["result_dir"] / "summary.json").read_text())
+        return [float(v) for v in summary["kam_peaks_nm"]["post"]]
 
 
 def error_nm2(measured, predicted) -> float:
@@ -246,6 +271,8 @@ def calibration_key(cal: Calibration) -> str:
     data = {"weights": cal.weights, "participant": cal.participant, "pairs": [
         [p.natural, p.modified] for p in (cal.calibrate_on, *cal.test_on)], "sets": cal.sets, "method": cal.method,
         "search": [cal.samples, cal.infill_rounds, cal.infill_per_round, cal.seed], "problem": problem}
+    if cal.prediction != "absolute":  # (absolute calibrations keep the keys they had)
+        data["prediction"] = cal.prediction
     return hashlib.sha256(json.dumps(data, sort_keys=True, default=str).encode()).hexdigest()
 
 
@@ -279,12 +306,14 @@ def read_weights(cal: Calibration, folder: Path) -> dict:
 
 
 def pair_entry(pair: Pair, measured: Measured, natural: Measured, record: dict) -> dict:
-    """A pair's entry of calibration.json (issue 20's keys, the naive prediction beside)."""
+    """A pair's entry of calibration.json (issue 20's keys, the naive prediction beside; a change prediction's
+    two solves' own peaks as ``kam_peaks_nm.simulated`` and ``.baseline``)."""
     predicted = record["predicted_nm"]
-    return {"natural": pair.natural["name"], "modified": pair.modified["name"],
-            "kam_peaks_nm": {"measured": measured.peaks_nm, "predicted": predicted},
+    peaks_nm = {"measured": measured.peaks_nm, "predicted": predicted,
+                **{k.removesuffix("_nm"): record[k] for k in ("simulated_nm", "baseline_nm") if k in record}}
+    return {"natural": pair.natural["name"], "modified": pair.modified["name"], "kam_peaks_nm": peaks_nm,
             "error_pct": error_pct(measured.peaks_nm, predicted) if predicted else None,
-            "status": record["status"], "result_dir": record["result_dir"],
+            "status": record["status"], "result_dir": record["result_dir"], "baseline_dir": record.get("baseline_dir"),
             "naive": {"kam_peaks_nm": natural.peaks_nm, "error_pct": error_pct(measured.peaks_nm, natural.peaks_nm)}}
 
 
@@ -299,11 +328,12 @@ def calibrate(cal: Calibration, output_dir, workers: int | None = None, weights_
         key += "-" + hashlib.sha256(json.dumps(given, sort_keys=True).encode()).hexdigest()[:16]
     check_output(out, key, None if weights_from is None else Path(weights_from))
     out.mkdir(parents=True, exist_ok=True)
-    inner = Inner(cal, out, workers or cal.workers)
     pairs = ([] if weights_from is not None else [cal.calibrate_on]) + list(cal.test_on)
     measured = {p.field: (measured_kam(cal.load_inner(p, p.modified)), measured_kam(cal.load_inner(p, p.natural)))
                 for p in pairs}
-    result = {"calibration": cal.name, "calibration_file": os.path.basename(cal.source), "key": key}
+    inner = Inner(cal, out, workers or cal.workers, {f: natural.peaks_nm for f, (_, natural) in measured.items()})
+    result = {"calibration": cal.name, "calibration_file": os.path.basename(cal.source), "key": key,
+              "prediction": cal.prediction}
     if weights_from is None:
         weights, record = search(cal, inner, measured[cal.calibrate_on.field][0].peaks_nm)
         chosen = next(s for s in record["samples"] if s["weights"] == weights)
@@ -314,7 +344,7 @@ def calibrate(cal: Calibration, output_dir, workers: int | None = None, weights_
     tests = inner.run([(p, weights) for p in cal.test_on], "test")
     result.update(weights=weights, method=cal.method if record else "weights_from",
                   test_on=[pair_entry(p, *measured[p.field], r) for p, r in zip(cal.test_on, tests)],
-                  inner_solves=len(inner.records), inner_solves_run=inner.solved,
+                  inner_solves=sum(r["solves"] for r in inner.records), inner_solves_run=inner.solved,
                   seconds=time.perf_counter() - t0, workers=inner.workers)
     if record is not None:
         result["search"] = record

@@ -45,13 +45,22 @@ def pairs_table(entries) -> str:
             f"<tbody>{rows}</tbody></table>")
 
 
-def _predicted_curve(out: Path, entry: dict, stance) -> tuple | None:
+def _predicted_curve(out: Path, entry: dict, natural: dict) -> tuple | None:
+    """The predicted KAM over 0–100 % of the natural trial's stance (N·m): the inner solve's, or for a change
+    prediction (``baseline_dir``) the measured natural curve plus the inner solve's minus its baseline's."""
     if not entry.get("result_dir"):
         return None
-    table = read_storage(out / entry["result_dir"] / "knee_moments.sto")
-    hs, to = stance
+    hs, to = natural["stance_s"]
     percent = np.linspace(0.0, 100.0, 101)
-    return percent, np.interp(hs + percent / 100 * (to - hs), table.time, table.data[:, table.index("kam_post")])
+
+    def simulated(folder):
+        table = read_storage(out / folder / "knee_moments.sto")
+        return np.interp(hs + percent / 100 * (to - hs), table.time, table.data[:, table.index("kam_post")])
+
+    if entry.get("baseline_dir"):
+        change = simulated(entry["result_dir"]) - simulated(entry["baseline_dir"])
+        return percent, np.interp(percent, natural["percent_stance"], natural["kam_nm"]) + change
+    return percent, simulated(entry["result_dir"])
 
 
 def curves_figure(out: Path, field: str, entry: dict, curves: dict):
@@ -60,7 +69,7 @@ def curves_figure(out: Path, field: str, entry: dict, curves: dict):
         for key, label, style in (("measured_modified", f"measured {entry['modified']}", "-"),
                                   ("measured_natural", f"measured {entry['natural']} (naive)", ":")):
             ax.plot(curves[key]["percent_stance"], curves[key]["kam_nm"], style, label=label)
-        predicted = _predicted_curve(out, entry, curves["measured_natural"]["stance_s"])
+        predicted = _predicted_curve(out, entry, curves["measured_natural"])
         if predicted is not None:
             ax.plot(*predicted, "--", label=f"predicted from {entry['natural']}")
         ax.set_xlabel("stance (%)")
@@ -107,7 +116,10 @@ def build_page(result: dict, out: Path) -> str:
     weights = "".join(f"<tr><th>{_e(k)}</th><td>{v:.4g}</td></tr>" for k, v in result["weights"].items())
     parts = [f"<p>{result['inner_solves']} inner solve(s) ({result['inner_solves_run']} run here, the rest cached), "
              f"{result['seconds']:.0f} s with {result['workers']} worker(s); method {_e(result['method'])}"
-             + (f", weights from {_e(result['weights_from'])}" if "weights_from" in result else "") + ".</p>",
+             + (f", weights from {_e(result['weights_from'])}" if "weights_from" in result else "")
+             + ("; each prediction is the natural trial's measured peaks plus the inner problem's change (toward the "
+                "modified foot path minus on its own foot path)" if result.get("prediction") == "change" else "")
+             + ".</p>",
              f"<table><caption>Weights</caption><tbody>{weights}</tbody></table>", pairs_table(entries)]
     fields = (["calibrate_on"] if "calibrate_on" in result else []) + [f"test_on[{i}]"
                                                                        for i in range(len(result["test_on"]))]

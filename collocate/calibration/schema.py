@@ -20,6 +20,7 @@ PAIR = {"type": "object", "additionalProperties": False, "required": ["natural",
         "properties": {"natural": TRIAL, "modified": TRIAL}}
 
 SEARCH_METHODS = ("surrogate", "lhs")
+PREDICTIONS = ("absolute", "change")
 
 SCHEMA: dict = {
     "$schema": "https://json-schema.org/draft/2020-12/schema",
@@ -47,6 +48,12 @@ SCHEMA: dict = {
         "calibrate_on": PAIR,
         "test_on": {"type": "array", "items": PAIR, "default": [],
                     "description": "more natural → modified pairs, predicted with the calibrated weights"},
+        "prediction": {"enum": list(PREDICTIONS), "default": "absolute",
+                       "description": "absolute: the inner solution's KAM peaks are the prediction (paper 000); "
+                                      "change: the natural trial's measured peaks plus the change the inner problem "
+                                      "predicts, the solution toward the modified foot path minus the same problem "
+                                      "on the natural trial's own foot path (offsets 0), so that the model's own "
+                                      "error on the natural trial cancels; two inner solves per weight sample"},
         "set": {"type": "array", "items": {"type": "string", "pattern": "^[^=]+=.*$"}, "default": [],
                 "description": "FIELD=VALUE overrides of the inner problem for every solve (paths relative to "
                                "this file)"},

@@ -410,7 +410,8 @@ class Effort(Goal):
 
 
 # ---- foot path ----------------------------------------------------------------------------------------------
-_OFFSET_KEYS = ("heading_deg", "mediolateral_m", "anteroposterior_m")
+#: the foot path's constant offsets as goals.foot_path keys (deg, m, m)
+FOOT_PATH_OFFSET_KEYS = ("heading_deg", "mediolateral_m", "anteroposterior_m")
 FOOT_PATH_VALUES = 13  # per foot: target origin (3, m), target rotation (9, row-major ground←foot), loaded (1)
 
 
@@ -504,11 +505,11 @@ class FootPath(Goal):
     def from_spec(cls, spec, build):
         if not spec["weight"]:
             return None
-        offsets = FootOffsets(*(float(spec[k]) for k in _OFFSET_KEYS))
+        offsets = FootOffsets(*(float(spec[k]) for k in FOOT_PATH_OFFSET_KEYS))
         source = spec.get("offsets_from")
         if source is None:
             return cls(float(spec["weight"]), offsets)
-        given = [k for k in _OFFSET_KEYS if f"goals.foot_path.{k}" in build.locations]
+        given = [k for k in FOOT_PATH_OFFSET_KEYS if f"goals.foot_path.{k}" in build.locations]
         if given:
             raise build.error(f"goals.foot_path.{given[0]}", "give the offsets or offsets_from, not both")
         field = "goals.foot_path.offsets_from"
