@@ -3,6 +3,8 @@
 # ../shared/docs/method.md §5; docs/calibration.md). Paths are relative to this file; the data are
 # ../shared/data (never committed). Run:
 #   collocate calibrate calibrations/opencap_subject4_toe_out.yaml -o runs/calibration --workers 2
+# (`--prediction change`: each prediction is the natural trial's measured peaks plus the inner problem's change
+# from the natural trial's own foot path; docs/calibration.md)
 name: opencap_subject4_toe_out
 
 inner_problem: ../problems/foot_path_tracking.yaml

@@ -22,7 +22,7 @@ from collocate.errors import ProblemError
 from collocate.model import load_model
 from collocate.problem import load_problem
 from collocate.problem.file import load_problem_model, load_problem_trial, window_times
-from collocate.problem.foot_path import fit_offsets, stance_in, vertical_rotation
+from collocate.problem.foot_path import FootOffsets, fit_offsets, shifted_path, stance_in, vertical_rotation
 from collocate.problem.goals import FOOT_PATH_VALUES, FootPath, Point
 from collocate.reference import trial_motion
 
@@ -36,6 +36,27 @@ SUBJECT = "opencap_subject4"
 def _trial_sets(data, name):
     folder = data / SUBJECT
     return [f"trial.ik={folder / 'IK' / f'{name}_ik.mot'}", f"trial.grf={folder / 'ID' / f'{name}_grf.mot'}"]
+
+
+def test_heading_turns_each_footfall_about_itself():
+    """The other foot's path in a stance window holds two footfalls a step length apart (the end of one stance,
+    the start of the next) with a swing between. A +15° heading must turn each footfall about its own place: every
+    footfall keeps its mean position (a toe-out is not a wider or a crossed step), the orientations turn by 15°, and
+    the swing moves continuously between them. One pivot for the whole window (the mean of both footfalls, 0.65 m
+    from each) would move them sideways by ∓0.65·sin 15° = 17 cm."""
+    n = 40
+    x = np.concatenate([np.full(10, 0.0), np.linspace(0.0, 1.3, 22)[1:-1], np.full(10, 1.3)])
+    origins = np.column_stack([x, 0.02 + 0.05 * np.sin(np.pi * np.clip((np.arange(n) - 9) / 21, 0, 1)),
+                               np.full(n, 0.1)])  # right foot 10 cm right (+Z) of the line of progression (+X)
+    loaded = np.r_[np.ones(10, bool), np.zeros(20, bool), np.ones(10, bool)]
+    rotations = np.repeat(np.eye(3)[None], n, axis=0)
+    moved, turned = shifted_path(origins, rotations, loaded, FootOffsets(heading_deg=15.0), "right",
+                                 np.array([1.0, 0.0, 0.0]))
+    for run in (slice(0, 10), slice(30, 40)):
+        assert moved[run].mean(axis=0) == pytest.approx(origins[run].mean(axis=0), abs=1e-12)
+    toe = turned[:, :, 0]  # the foot's long axis (x) in the ground frame
+    assert np.degrees(np.arctan2(toe[:, 2], toe[:, 0])) == pytest.approx(np.full(n, 15.0))  # toes to the right
+    assert np.max(np.linalg.norm(np.diff(moved, axis=0), axis=1)) < 0.07  # no jump in the swing (steps ≤ 6.2 cm)
 
 
 def test_integrand_matches_mj_kinematics():

@@ -57,17 +57,36 @@ def direction_of(model, times, q, trial, side: str) -> np.ndarray:
                                                trial_reactions(trial, times), side))
 
 
+def footfall_pivots(origins, loaded) -> np.ndarray:
+    """Per sample (in time order), the point (m) a heading turns the foot about: the mean origin of the footfall
+    (run of ``loaded`` samples) it belongs to; between two footfalls (swing) moving linearly, sample by sample, from
+    one footfall's to the next; before the first footfall and after the last, theirs; the mean of all samples when
+    none is loaded. A window holds two footfalls of the other foot (the end of one stance, the start of the next,
+    a step length apart): one pivot for both would move them sideways by ± half a step length × sin(heading)."""
+    origins, loaded = np.asarray(origins, float), np.asarray(loaded, bool)
+    if not loaded.any():
+        return np.repeat(origins.mean(axis=0)[None], len(origins), axis=0)
+    edges = np.flatnonzero(np.diff(np.concatenate([[0], loaded.astype(int), [0]])))
+    knots, values = [], []
+    for start, end in zip(edges[::2], edges[1::2]):  # footfall samples start … end − 1
+        mean = origins[start:end].mean(axis=0)
+        knots += [start, end - 1]
+        values += [mean, mean]
+    values = np.array(values)
+    samples = np.arange(len(origins))
+    return np.column_stack([np.interp(samples, knots, values[:, k]) for k in range(origins.shape[1])])
+
+
 def shifted_path(origins, rotations, loaded, offsets: FootOffsets, side: str, direction) -> tuple:
-    """The foot path moved by ``offsets``: the heading turns the path (positions and orientations) about the
-    vertical axis through the mean origin of its ``loaded`` samples (all samples when none is loaded); the
-    translations follow. Returns (origins (N, 3) m, rotations (N, 3, 3))."""
+    """The foot path (samples in time order) moved by ``offsets``: the heading turns each footfall (positions and
+    orientations) about the vertical axis through its own mean origin (:func:`footfall_pivots`); the translations
+    follow. Returns (origins (N, 3) m, rotations (N, 3, 3))."""
     origins, rotations = np.asarray(origins, float), np.asarray(rotations, float)
-    loaded = np.asarray(loaded, bool)
-    pivot = origins[loaded].mean(axis=0) if loaded.any() else origins.mean(axis=0)
+    pivots = footfall_pivots(origins, loaded)
     turn = vertical_rotation(-side_sign(side) * math.radians(offsets.heading_deg))  # + heading: toes lateral
     shift = (offsets.mediolateral_m * lateral_direction(direction, side)
              + offsets.anteroposterior_m * np.asarray(direction, float))
-    return pivot + (origins - pivot) @ turn.T + shift, turn @ rotations
+    return pivots + (origins - pivots) @ turn.T + shift, turn @ rotations
 
 
 def stance_in(trial, side: str, start: float, end: float, threshold_n: float = DEFAULT_EVENT_THRESHOLD_N):
@@ -122,5 +141,5 @@ def fit_offsets(model, trial, other, side: str, stance, threshold_n: float = DEF
     return FootOffsets(math.degrees(heading), float(lateral), float(forward))
 
 
-__all__ = ["FootOffsets", "vertical_rotation", "foot_frames", "direction_of", "shifted_path", "stance_in",
-           "loaded_side", "fit_offsets"]
+__all__ = ["FootOffsets", "vertical_rotation", "foot_frames", "direction_of", "footfall_pivots", "shifted_path",
+           "stance_in", "loaded_side", "fit_offsets"]

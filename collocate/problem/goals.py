@@ -438,8 +438,8 @@ class FootPath(Goal):
         "properties": {
             "weight": {"type": "number", "minimum": 0, "default": 0.0,
                        "description": "weight per m² (position) and rad² (orientation); 0 = off"},
-            "heading_deg": {"type": "number", "default": 0.0, "description": "rotation of each foot path about "
-                            "the vertical through its mean stance position, deg; + = toe-out (toes lateral)"},
+            "heading_deg": {"type": "number", "default": 0.0, "description": "rotation of each footfall about "
+                            "the vertical through its own mean position, deg; + = toe-out (toes lateral)"},
             "mediolateral_m": {"type": "number", "default": 0.0,
                                "description": "translation of each foot path, m; + = lateral (wider stance)"},
             "anteroposterior_m": {"type": "number", "default": 0.0,
