@@ -5,7 +5,10 @@ from __future__ import annotations
 
 import types
 
-from collocate.analysis.trust import unfinished_baseline_warnings, untracked_change_warnings
+import numpy as np
+
+from collocate.analysis.mechanics import peak_phases
+from collocate.analysis.trust import peak_phase_warnings, unfinished_baseline_warnings, untracked_change_warnings
 
 NAMES = ["hip_flexion_r", "knee_angle_r", "knee_adduction_r", "ankle_angle_r"]
 MEASURED = ["hip_flexion_r", "knee_angle_r", "ankle_angle_r"]  # the IK has no knee adduction
@@ -31,3 +34,29 @@ def test_a_simulated_baseline_that_did_not_converge_warns():
 def test_a_converged_or_absent_simulated_baseline_does_not_warn():
     assert unfinished_baseline_warnings(types.SimpleNamespace(success=True, status="Solve_Succeeded")) == []
     assert unfinished_baseline_warnings(None) == []
+
+
+def _two_humps(t, second_at):
+    """A KAM-like curve over a 0–1 s stance: humps at 25 % and at ``second_at`` (fraction of the stance)."""
+    return 30 * np.exp(-((t - 0.25) / 0.08) ** 2) + 20 * np.exp(-((t - second_at) / 0.08) ** 2)
+
+
+def test_peak_phases_are_where_the_humps_are():
+    t = np.linspace(0.0, 1.0, 401)
+    assert peak_phases(t, _two_humps(t, 0.75), 0.0, 1.0) == (25.0, 75.0)
+    falling = 30 * np.exp(-((t - 0.25) / 0.15) ** 2)  # one hump: the second half's maximum is its first sample
+    assert peak_phases(t, falling, 0.0, 1.0) == (25.0, 50.0)
+
+
+def test_a_simulated_peak_at_another_phase_warns():
+    t = np.linspace(0.0, 1.0, 401)
+    trial = peak_phases(t, _two_humps(t, 0.75), 0.0, 1.0)
+    simulated = peak_phases(t, 30 * np.exp(-((t - 0.25) / 0.15) ** 2), 0.0, 1.0)  # no push-off hump
+    found = peak_phase_warnings({"kam": {"pre": list(trial), "post": list(simulated)}})
+    assert len(found) == 1 and "second KAM peak lies at 50 % of the stance, the trial's at 75 %" in found[0]
+
+
+def test_simulated_peaks_at_the_trials_phases_do_not_warn():
+    t = np.linspace(0.0, 1.0, 401)
+    trial, simulated = (peak_phases(t, _two_humps(t, at), 0.0, 1.0) for at in (0.75, 0.80))
+    assert peak_phase_warnings({"kfm": {"pre": list(trial), "post": list(simulated)}}) == []

@@ -295,15 +295,31 @@ def per_kg(moment_nm, mass_kg: float):
     return np.asarray(moment_nm, float) / mass_kg
 
 
-def peaks(time, curve, stance_start: float, stance_end: float) -> tuple[float, float]:
-    """(first, second) peak: the maximum of ``curve`` over samples with time in the first half
-    [HS, HS + T/2] resp. the second half [HS + T/2, TO] of the stance (T = TO − HS), s."""
+def _peak_samples(time, curve, stance_start: float, stance_end: float) -> tuple[int, int]:
+    """Indices of the maxima of ``curve`` over the first half [HS, HS + T/2] and the second half [HS + T/2, TO] of
+    the stance (T = TO − HS; times in s)."""
     time, curve = np.asarray(time, float), np.asarray(curve, float)
     mid = 0.5 * (stance_start + stance_end)
     eps = 1e-9 * max(1.0, abs(stance_end))
     halves = [(time >= stance_start - eps) & (time <= mid + eps), (time >= mid - eps) & (time <= stance_end + eps)]
     if not all(h.any() for h in halves):
         raise DataError(f"no samples in one half of the stance {stance_start:g}–{stance_end:g} s")
-    return float(np.max(curve[halves[0]])), float(np.max(curve[halves[1]]))
+    found = [np.flatnonzero(h)[np.argmax(curve[h])] for h in halves]
+    return int(found[0]), int(found[1])
+
+
+def peaks(time, curve, stance_start: float, stance_end: float) -> tuple[float, float]:
+    """(first, second) peak: the maximum of ``curve`` over samples with time in the first half
+    [HS, HS + T/2] resp. the second half [HS + T/2, TO] of the stance (T = TO − HS), s."""
+    curve = np.asarray(curve, float)
+    return tuple(float(curve[i]) for i in _peak_samples(time, curve, stance_start, stance_end))
+
+
+def peak_phases(time, curve, stance_start: float, stance_end: float) -> tuple[float, float]:
+    """Where in the stance (% of HS → TO) the (first, second) peaks of :func:`peaks` lie. A peak at 50 % is the
+    boundary of its half: the curve has no hump of its own there."""
+    time = np.asarray(time, float)
+    return tuple(float(100.0 * (time[i] - stance_start) / (stance_end - stance_start))
+                 for i in _peak_samples(time, curve, stance_start, stance_end))
 
 

@@ -14,6 +14,8 @@ STANCE_VERTICAL_GRF_WARN_PCT_BW = 10.0
 STANCE_COP_WARN_MM = 30.0
 #: deg: a mean coordinate change smaller than this is not a design's "largest change"
 CHANGE_WARN_DEG = 1.0
+#: % of stance: a simulated knee-moment peak farther than this from the trial's is another event of the stance
+PEAK_PHASE_WARN_PCT = 15.0
 
 
 def calibration_limit_warnings(offsets: dict, max_horizontal_m: float, max_vertical_m: float) -> list[str]:
@@ -67,3 +69,17 @@ def unfinished_baseline_warnings(baseline) -> list[str]:
     return [f"the simulated baseline did not converge ({baseline.status}): the changes against it compare with an "
             "unfinished solve; those against the measured trial stand beside them (solver.max_iterations, "
             "solver.tolerance)"]
+
+
+def peak_phase_warnings(phases: dict) -> list[str]:
+    """Simulated (post) knee-moment peaks at another phase of the stance than the trial's (pre), by more than
+    :data:`PEAK_PHASE_WARN_PCT` (``phases``: :meth:`~collocate.formulations.solution.Solution.peak_phases`, % of
+    the stance): the two numbers compare different events (peaks are the maxima over 0–50 % and 50–100 %)."""
+    out = []
+    for name, found in phases.items():
+        for k, which in enumerate(("first", "second")):
+            pre, post = found["pre"][k], found["post"][k]
+            if abs(post - pre) > PEAK_PHASE_WARN_PCT:
+                out.append(f"the simulated {which} {name.upper()} peak lies at {post:.0f} % of the stance, the trial's "
+                           f"at {pre:.0f} %: the two peaks compare different events of the stance")
+    return out

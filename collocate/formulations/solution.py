@@ -89,7 +89,8 @@ class Solution:
     def warnings(self) -> list:
         """Why the result may not be trusted, as sentences: the build's (:attr:`CollocationProblem.warnings`: trial
         data, filter transient, contact calibration at its limits), then the result's (stance-foot GRF or CoP far
-        from the plates, the largest change in a coordinate the IK lacks, a simulated baseline that did not converge;
+        from the plates, the largest change in a coordinate the IK lacks, a simulated baseline that did not converge,
+        a simulated knee-moment peak at another phase of the stance than the trial's;
         :mod:`collocate.analysis.trust`)."""
         return list(self.setup.warnings) + self._once("result_warnings", self._result_warnings)
 
@@ -100,7 +101,8 @@ class Solution:
         return (trust.grf_fit_warnings(self.tracking_quality(), side)
                 + trust.untracked_change_warnings([self.model.coordinate_names[i] for i in hinge], change,
                                                   self.setup.trial.coordinate_names)
-                + trust.unfinished_baseline_warnings(self.simulated_baseline))
+                + trust.unfinished_baseline_warnings(self.simulated_baseline)
+                + trust.peak_phase_warnings(self.peak_phases()))
 
     @property
     def mesh(self) -> np.ndarray:
@@ -164,6 +166,16 @@ class Solution:
             change = [100.0 * (b - a) / abs(a) if a else float("nan") for a, b in zip(pre, post)]
             out[f"{name}_peaks_nm"] = {"pre": pre, "post": post, "change_pct": change}
         return out
+
+    def peak_phases(self) -> dict:
+        """Where in the affected stance (%, heel strike → toe-off) each peak of :meth:`peak_summary` lies:
+        ``{"kam"|"kfm": {"pre": [first, second], "post": [first, second]}}``."""
+        moments = self.knee_moments()
+        pre_curves = self.setup.knee_moments_pre
+        hs, to = pre_curves["stance"]
+        return {name: {"pre": list(mechanics.peak_phases(pre_curves["time"], pre_curves[name], hs, to)),
+                       "post": list(mechanics.peak_phases(self.times, moments[f"{name}_post"], hs, to))}
+                for name in ("kam", "kfm")}
 
     def tracking_quality(self) -> dict:
         """How far the solution is from the trial, over the collocation points: joint-angle RMS (deg, hinges),
@@ -437,6 +449,7 @@ def summary_dict(solution: Solution, log: Path | None = None) -> dict:
         "objective": solution.objective,
         "objective_terms": solution.terms,
         **peaks,
+        "peak_phases_pct_stance": solution.peak_phases(),
         "paper_outcome": reference_outcome(solution),
         "kfm_peak_experimental_nm": solution.setup.kfm_peak_nm,
         "kfm_ceiling": _kfm_ceiling(solution),
