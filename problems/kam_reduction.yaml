@@ -78,11 +78,12 @@ goals:
       coordinates: ["leg_{affected}"]
       weight: 100
       velocity_factor: 0.2
-  # Not in paper 004 (evidence: docs/validation.md, "The CoP under the foot"): the plates' centre of pressure,
-  # carried with the simulated foot (where under the foot the force acts, which sets the knee moments' lever arms;
-  # a ground-frame CoP goal can be met by shifting the whole body instead). Over the 15 shared stances, tracking
-  # only: knee-moment peaks within 15 % / 3 N·m of the trial's (KAM1, KAM2, KFM1, KFM2) 9, 13, 10, 1 → 10, 13, 14, 1
-  # of 15, CoP 19 → 18 mm RMS, vertical GRF 13.7 → 14.3 % BW; 300, 600, 3000 and 10000 gave fewer. The designs
+  # Not in paper 004 (evidence: docs/validation.md, "The CoP under the foot"): the plates' centre of pressure, carried
+  # with the simulated foot (where under the foot the force acts, which sets the knee moments' lever arms; a
+  # ground-frame CoP goal can be met by shifting the whole body instead). Over the 15 shared stances, tracking only:
+  # knee-moment peaks within 15 % / 3 N·m of the trial's (KAM1, KAM2, KFM1, KFM2) 9, 13, 10, 1 → 10, 13, 14, 1 of 15
+  # (the second KAM peak at the trial's phase of the stance on only 3: docs/validation.md, "Where in the stance the
+  # peaks are"), CoP 19 → 18 mm RMS, vertical GRF 13.7 → 14.3 % BW; 300, 600, 3000 and 10000 gave fewer. The designs
   # against their simulated baselines kept their KAM reductions (median 74.7 / 64.7 % against 74.0 / 65.3 %).
   cop_in_foot_tracking:
     weight: 1000
