@@ -17,7 +17,7 @@ from collocate.api import solve
 from collocate.data import read_storage
 from collocate.model import load_model
 from collocate.problem import load_problem
-from collocate.problem.goals import COP_MIN_LOAD_N, CopInFootTracking, CopTracking, GoalContext, Point
+from collocate.problem.goals import COP_MIN_LOAD_N, CopInFootTracking, CopTracking, GoalContext, GrfTracking, Point
 
 from .conftest import ROOT
 
@@ -83,6 +83,25 @@ def test_cop_goal_is_the_squared_cop_distance(gait3d):
         point = Point(q[k], qd[k], None, None, force, moment, None)
         value = float(CopTracking.integrand(model, point, ca.DM(ref), ca.DM([1.0])))
         assert value == pytest.approx(expected, rel=1e-9)
+
+
+def test_grf_goal_weights_the_vertical_error_by_its_factor(gait3d):
+    """The GRF goal's integrand (weight 1) at pressed feet, against each foot's simulated force moved by a known
+    error (N): (|e_horizontal|² + vertical_factor·e_vertical²) / BW², so vertical_factor 0 tracks the shear forces
+    alone."""
+    model = gait3d
+    q, qd = _pressed_feet(model)
+    error = {"right": np.array([12.0, -30.0, 5.0]), "left": np.array([-4.0, 50.0, 9.0])}  # N, ground frame
+    body_weight = 700.0
+    _, force, moment = model.point_dynamics_function(q[0], qd[0], np.zeros(model.n), np.zeros(3),
+                                                     model.sphere_positions)
+    point = Point(q[0], qd[0], None, None, force, moment, body_weight)
+    simulated = np.array(force)
+    ref = np.concatenate([simulated[:, k] + error[side] for k, side in enumerate(model.feet)])
+    for factor in (0.0, 0.25, 1.0):
+        expected = sum(e[0] ** 2 + factor * e[1] ** 2 + e[2] ** 2 for e in error.values()) / body_weight ** 2
+        value = float(GrfTracking.integrand(model, point, ca.DM(ref), ca.DM([1.0, factor])))
+        assert value == pytest.approx(expected, rel=1e-12)
 
 
 def _cop_goal_values(model, q, qd, ref):

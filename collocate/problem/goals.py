@@ -219,16 +219,36 @@ class WeightedGoal(Goal):
 
 @dataclass(frozen=True)
 class GrfTracking(WeightedGoal):
-    """weight·Σ_feet |F_sim − F_measured|² / (body weight)²: each foot's measured ground reaction force (N, ground
-    frame, dimensionless after division by the body weight). Not part of paper 004."""
+    """weight·Σ_feet |D·(F_sim − F_measured)|² / (body weight)²: each foot's measured ground reaction force (N,
+    ground frame, dimensionless after division by the body weight), D = diag(1, √vertical_factor, 1) (the
+    vertical component's squared error × ``vertical_factor``; 0 tracks the shear forces alone). Not part of paper
+    004."""
 
     weight: float = 0.0
+    vertical_factor: float = 1.0
 
     key: ClassVar[str] = "grf_tracking"
     needs: ClassVar[tuple[str, ...]] = ("foot_force", "trial")
-    schema: ClassVar[dict] = weight_schema("weight·Σ_feet |F_sim − F_measured|² / (body weight)²: track each foot's "
-                                           "measured ground reaction force (N, ground frame); not part of paper 004 "
-                                           "(default off)", "(force / body weight)²")
+    schema: ClassVar[dict] = {
+        **weight_schema("weight·Σ_feet |F_sim − F_measured|² / (body weight)²: track each foot's measured ground "
+                        "reaction force (N, ground frame); not part of paper 004 (default off)",
+                        "(force / body weight)²"),
+        "properties": {
+            **weight_schema("", "(force / body weight)²")["properties"],
+            "vertical_factor": {"type": "number", "minimum": 0, "default": 1.0,
+                                "description": "factor on the vertical component's squared error (0: the "
+                                               "horizontal, shear forces alone; 1: the whole force)"}}}
+
+    @classmethod
+    def parameter_count(cls, model):
+        return 2
+
+    def parameters(self, ctx):
+        return np.array([self.weight, self.vertical_factor])
+
+    @classmethod
+    def from_spec(cls, spec, build):
+        return cls(float(spec["weight"]), float(spec["vertical_factor"])) if spec["weight"] else None
 
     @classmethod
     def reference_count(cls, model):
@@ -236,11 +256,18 @@ class GrfTracking(WeightedGoal):
 
     @classmethod
     def integrand(cls, model, point, ref, par):
-        return par[0] * ca.sumsqr((ca.vec(point.foot_force) - ref) / point.body_weight)
+        error = (ca.vec(point.foot_force) - ref) / point.body_weight
+        factor = ca.vertcat(*[par[1] if i % 3 == VERTICAL_AXIS else 1 for i in range(error.numel())])
+        return par[0] * ca.sum1(factor * error ** 2)
 
     def reference(self, ctx, times):
         forces = np.stack([ctx.trial.ground_reaction(side, times).force for side in ctx.model.feet], axis=2)
         return forces.reshape(len(times), -1, order="F")
+
+    def describe(self):
+        if self.vertical_factor == 1.0:
+            return super().describe()
+        return f"{self.key} (weight {self.weight:g}; vertical × {self.vertical_factor:g})"
 
 
 def _loaded_cop_misfit(point: Point, k: int, cx, cz):
