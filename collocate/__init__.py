@@ -7,7 +7,7 @@ in :mod:`collocate.errors`.
 
 from __future__ import annotations
 
-__version__ = "0.1.0"
+__version__ = "0.2.0"
 
 import importlib
 

@@ -11,8 +11,7 @@ search without a surrogate). The calibrated w then predicts each ``test_on`` pai
 inner solve each. With ``prediction: change`` every prediction is the natural trial's measured peaks plus the
 change the inner problem predicts (the solve toward the modified foot path minus the same problem on the natural
 trial's own foot path), so that the model's error on the natural trial cancels. Inner solves run as jobs of the
-study runner (:func:`collocate.study.run_study`): in parallel,
-cached by key under ``DIR/inner``, resumable.
+study runner (:func:`collocate.study.run_study`): in parallel, cached by key under ``DIR/inner``, resumable.
 """
 
 from __future__ import annotations
