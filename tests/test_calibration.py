@@ -13,7 +13,8 @@ from scipy.stats import qmc
 
 from collocate.api import solve
 from collocate.calibration import calibrate, load_calibration
-from collocate.calibration.method import cross_validation, fit_surrogates, surrogate_minimum
+from collocate.calibration.file import Pair
+from collocate.calibration.method import Measured, cross_validation, fit_surrogates, pair_entry, surrogate_minimum
 from collocate.cli import main
 from collocate.errors import CollocateError, ProblemError
 
@@ -55,6 +56,20 @@ def _shipped(shared_data):
     return data
 
 
+def test_a_predicted_peak_at_another_phase_than_the_measured_one_is_a_warning():
+    """The second KAM peak of a curve without a push-off hump lies at the half's boundary (50 % of the stance) where
+    the measured one is at 74 %: the pair's entry warns that the two are different events; at 70 % it does not."""
+    grid = np.linspace(0.0, 1.0, 101)
+    measured = Measured(grid, np.zeros_like(grid), (0.0, 1.0), [27.4, 13.1], [24.0, 74.0])
+    pair = Pair({"name": "walking1"}, {"name": "walkingTO1"}, "calibrate_on")
+    record = {"predicted_nm": [30.0, 17.0], "phases_pct": [26.0, 50.0], "status": "success", "result_dir": "x"}
+    entry = pair_entry(pair, measured, measured, record)
+    assert entry["kam_peak_phases_pct_stance"] == {"measured": [24.0, 74.0], "predicted": [26.0, 50.0]}
+    assert len(entry["warnings"]) == 1
+    assert "second KAM peak lies at 50 %" in entry["warnings"][0] and "walkingTO1's at 74 %" in entry["warnings"][0]
+    assert pair_entry(pair, measured, measured, {**record, "phases_pct": [26.0, 70.0]})["warnings"] == []
+
+
 @pytest.mark.parametrize("change, field, message", [
     (lambda d: d["weights"].update({"goals.effort.weight": [10, 1]}), "weights.goals.effort.weight",
      "low < high"),
@@ -91,6 +106,9 @@ def test_small_calibration_end_to_end(tmp_path, shared_data, capsys):
     assert len(entry["kam_peaks_nm"]["measured"]) == 2 and len(entry["kam_peaks_nm"]["predicted"]) == 2
     measured, predicted = entry["kam_peaks_nm"]["measured"], entry["kam_peaks_nm"]["predicted"]
     assert entry["error_pct"] == pytest.approx([100 * (p - m) / m for m, p in zip(measured, predicted)])
+    first, second = entry["kam_peak_phases_pct_stance"]["measured"]  # walkingTO1's own peaks, one in each half
+    assert 10 < first < 40 and 50 <= second < 100
+    assert len(entry["kam_peak_phases_pct_stance"]["predicted"]) == 2 and isinstance(entry["warnings"], list)
     assert result["inner_solves"] == 2 and set(result["weights"]) == set(data["weights"])
     best = min(result["search"]["samples"], key=lambda s: s["error_nm2"])
     assert best["weights"] == result["weights"]

@@ -71,15 +71,16 @@ def unfinished_baseline_warnings(baseline) -> list[str]:
             "solver.tolerance)"]
 
 
-def peak_phase_warnings(phases: dict) -> list[str]:
+def peak_phase_warnings(phases: dict, post: str = "the simulated", pre: str = "the trial's") -> list[str]:
     """Simulated (post) knee-moment peaks at another phase of the stance than the trial's (pre), by more than
     :data:`PEAK_PHASE_WARN_PCT` (``phases``: :meth:`~collocate.formulations.solution.Solution.peak_phases`, % of
-    the stance): the two numbers compare different events (peaks are the maxima over 0–50 % and 50–100 %)."""
+    the stance): the two numbers compare different events (peaks are the maxima over 0–50 % and 50–100 %).
+    ``post`` and ``pre`` name the two curves in the message."""
     out = []
     for name, found in phases.items():
         for k, which in enumerate(("first", "second")):
-            pre, post = found["pre"][k], found["post"][k]
-            if abs(post - pre) > PEAK_PHASE_WARN_PCT:
-                out.append(f"the simulated {which} {name.upper()} peak lies at {post:.0f} % of the stance, the trial's "
-                           f"at {pre:.0f} %: the two peaks compare different events of the stance")
+            before, after = found["pre"][k], found["post"][k]
+            if abs(after - before) > PEAK_PHASE_WARN_PCT:
+                out.append(f"{post} {which} {name.upper()} peak lies at {after:.0f} % of the stance, {pre} "
+                           f"at {before:.0f} %: the two peaks compare different events of the stance")
     return out

@@ -32,7 +32,8 @@ from sklearn.exceptions import ConvergenceWarning
 from sklearn.gaussian_process import GaussianProcessRegressor
 from sklearn.gaussian_process.kernels import ConstantKernel, Matern, WhiteKernel
 
-from ..analysis.mechanics import peaks
+from ..analysis.mechanics import peak_phases, peaks
+from ..analysis.trust import peak_phase_warnings
 from ..errors import CollocateError, display_path
 from ..problem.file import load_problem_model, load_problem_trial, window_times
 from ..problem.foot_path import stance_in
@@ -52,12 +53,14 @@ GRID_POINTS = 400  # samples of a trial's window for its measured knee moments
 
 @dataclass
 class Measured:
-    """A trial's measured external KAM (N·m) on its window, its affected stance (s) and the stance's two peaks."""
+    """A trial's measured external KAM (N·m) on its window, its affected stance (s), the stance's two peaks and
+    where in the stance they lie (% of heel strike → toe-off)."""
 
     time: np.ndarray
     kam: np.ndarray
     stance: tuple
     peaks_nm: list
+    phases_pct: list
 
 
 def measured_kam(problem) -> Measured:
@@ -69,7 +72,8 @@ def measured_kam(problem) -> Measured:
     grid = np.linspace(start, end, GRID_POINTS)
     kam = trial_knee_moments(model, trial, grid, problem.filter, problem.affected_side)["kam"]
     stance = stance_in(trial, problem.affected_side, start, end, problem.event_threshold_n)
-    return Measured(grid, np.asarray(kam, float), stance, [float(p) for p in peaks(grid, kam, *stance)])
+    return Measured(grid, np.asarray(kam, float), stance, [float(p) for p in peaks(grid, kam, *stance)],
+                    list(peak_phases(grid, kam, *stance)))
 
 
 # ---- the weights' box --------------------------------------------------------------------------------------------
@@ -109,8 +113,9 @@ class Inner:
     def run(self, items: list, kind: str) -> list[dict]:
         """Solve each (pair, weights) of ``items`` on the pair's natural trial, in parallel (with ``prediction:
         change`` also on the natural trial's own foot path); one record each: its weights, the predicted KAM peaks
-        (N·m; None when a solve failed), status, result folder (relative to DIR) and, for a change, the two
-        solves' own peaks (``simulated_nm``, ``baseline_nm``) and the baseline's folder."""
+        (N·m; None when a solve failed) and where in the stance the solve toward the modified foot path has them
+        (``phases_pct``), status, result folder (relative to DIR) and, for a change, the two solves' own peaks
+        (``simulated_nm``, ``baseline_nm``) and the baseline's folder."""
         change = self.cal.prediction == "change"
         jobs = []
         for pair, w in items:
@@ -124,25 +129,28 @@ class Inner:
             solves = [next(records) for _ in range(2 if change else 1)]
             failed = next((r for r in solves if r["status"] != "success"), None)
             entry = {"weights": weights, "kind": kind, "pair": pair.field,
-                     "status": failed["status"] if failed else "success", "predicted_nm": None, "result_dir": None,
+                     "status": failed["status"] if failed else "success", "predicted_nm": None, "phases_pct": None,
+                     "result_dir": None,
                      "cached": all(r.get("cached") for r in solves), "solves": len(solves),
                      "solves_run": sum(not r.get("cached") for r in solves)}
             if failed is None:
-                simulated, *baseline = [self._peaks(r) for r in solves]
-                entry.update(predicted_nm=simulated, result_dir=f"{INNER}/{solves[0]['result_dir']}")
+                (simulated, phases), *baseline = [self._peaks(r) for r in solves]
+                entry.update(predicted_nm=simulated, phases_pct=phases, result_dir=f"{INNER}/{solves[0]['result_dir']}")
                 if change:
                     natural = self.natural_peaks[pair.field]
-                    entry.update(predicted_nm=[n + s - b for n, s, b in zip(natural, simulated, baseline[0])],
-                                 simulated_nm=simulated, baseline_nm=baseline[0],
+                    entry.update(predicted_nm=[n + s - b for n, s, b in zip(natural, simulated, baseline[0][0])],
+                                 simulated_nm=simulated, baseline_nm=baseline[0][0],
                                  baseline_dir=f"{INNER}/{solves[1]['result_dir']}")
             out.append(entry)
         self.solved += sum(r["solves_run"] for r in out)
         self.records += out
         return out
 
-    def _peaks(self, record: dict) -> list:
+    def _peaks(self, record: dict) -> tuple[list, list]:
+        """A solve's KAM peaks (N·m) and where in the stance they lie (%), from its summary.json."""
         summary = json.loads((self.out / record["result_dir"] / "summary.json").read_text())
-        return [float(v) for v in summary["kam_peaks_nm"]["post"]]
+        return ([float(v) for v in summary["kam_peaks_nm"]["post"]],
+                [float(v) for v in summary["peak_phases_pct_stance"]["kam"]["post"]])
 
 
 def error_nm2(measured, predicted) -> float:
@@ -306,11 +314,19 @@ def read_weights(cal: Calibration, folder: Path) -> dict:
 
 def pair_entry(pair: Pair, measured: Measured, natural: Measured, record: dict) -> dict:
     """A pair's entry of calibration.json (issue 20's keys, the naive prediction beside; a change prediction's
-    two solves' own peaks as ``kam_peaks_nm.simulated`` and ``.baseline``)."""
-    predicted = record["predicted_nm"]
+    two solves' own peaks as ``kam_peaks_nm.simulated`` and ``.baseline``). ``kam_peak_phases_pct_stance`` says
+    where in the stance the measured modified trial's peaks and the inner solve's lie, and ``warnings`` when they
+    are more than :data:`~collocate.analysis.trust.PEAK_PHASE_WARN_PCT` apart: the predicted peak is then
+    another event of the stance than the one it predicts."""
+    predicted, phases = record["predicted_nm"], record.get("phases_pct")
     peaks_nm = {"measured": measured.peaks_nm, "predicted": predicted,
                 **{k.removesuffix("_nm"): record[k] for k in ("simulated_nm", "baseline_nm") if k in record}}
-    return {"natural": pair.natural["name"], "modified": pair.modified["name"], "kam_peaks_nm": peaks_nm,
+    found = {"kam": {"pre": measured.phases_pct, "post": phases}} if phases else {}
+    modified = pair.modified["name"]
+    return {"natural": pair.natural["name"], "modified": modified, "kam_peaks_nm": peaks_nm,
+            "kam_peak_phases_pct_stance": {"measured": measured.phases_pct, "predicted": phases},
+            "warnings": peak_phase_warnings(found, f"{pair.label}: the predicted",
+                                            f"the measured {modified}'s"),
             "error_pct": error_pct(measured.peaks_nm, predicted) if predicted else None,
             "status": record["status"], "result_dir": record["result_dir"], "baseline_dir": record.get("baseline_dir"),
             "naive": {"kam_peaks_nm": natural.peaks_nm, "error_pct": error_pct(measured.peaks_nm, natural.peaks_nm)}}

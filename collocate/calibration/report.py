@@ -121,6 +121,9 @@ def build_page(result: dict, out: Path) -> str:
                 "modified foot path minus on its own foot path)" if result.get("prediction") == "change" else "")
              + ".</p>",
              f"<table><caption>Weights</caption><tbody>{weights}</tbody></table>", pairs_table(entries)]
+    warned = [w for _, e in entries for w in e.get("warnings", [])]
+    if warned:
+        parts.append("<ul class='warnings'>" + "".join(f"<li>warning: {_e(w)}</li>" for w in warned) + "</ul>")
     fields = (["calibrate_on"] if "calibrate_on" in result else []) + [f"test_on[{i}]"
                                                                        for i in range(len(result["test_on"]))]
     for field, (_, entry) in zip(fields, entries):

@@ -52,5 +52,7 @@ def run(args) -> int:
     entries = ([result["calibrate_on"]] if "calibrate_on" in result else []) + result["test_on"]
     for entry in entries:
         print(("calibrated on " if entry is result.get("calibrate_on") else "predicted ") + _fmt(entry))
+        for warning in entry.get("warnings", []):
+            print(f"  warning: {warning}")
     print(f"{display_path(args.output)}/calibration.json" + (f", {display_path(report)}" if report else ""))
     return 0 if all(e["kam_peaks_nm"]["predicted"] is not None for e in entries) else 1
