@@ -12,6 +12,9 @@ SIDES = ("right", "left")
 SIDE_SUFFIX = {"right": "r", "left": "l"}
 #: the body that carries a foot's ground reaction (OpenSim's calcaneus)
 FOOT_BODY = {"right": "calcn_r", "left": "calcn_l"}
+#: the floating base's coordinates (OpenSim's pelvis free joint): ground-frame translations (m), rotations (rad)
+PELVIS_TRANSLATIONS = ("pelvis_tx", "pelvis_ty", "pelvis_tz")
+PELVIS_ROTATIONS = ("pelvis_tilt", "pelvis_list", "pelvis_rotation")
 GRAVITY = 9.80665  # m/s², standard gravity
 UP = np.array([0.0, 1.0, 0.0])  # ground-frame vertical (OpenSim: Y up)
 VERTICAL_AXIS = 1  # index of the vertical component of a ground-frame vector

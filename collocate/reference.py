@@ -13,11 +13,11 @@ import dataclasses
 
 import numpy as np
 
-from .conventions import SIDES
+from .conventions import FOOT_BODY, SIDES, VERTICAL_AXIS
 from .data import Table
 from .data import processing as proc
 from .data.processing import FilterSpec
-from .analysis.mechanics import Motion, foot_wrenches, knee_moments_of
+from .analysis.mechanics import Motion, balancing_wrenches, foot_wrenches, knee_moments_of
 from .model.model import Model
 
 
@@ -78,6 +78,32 @@ def trial_inverse_dynamics(model: Model, trial, times, spec: FilterSpec = Filter
     """Generalized forces (len(times) × n; N·m / N) of the trial's motion with its measured ground reactions."""
     q, qd, qdd = trial_kinematics(trial, model, times, spec)
     return model.inverse_dynamics(q, qd, qdd, measured_wrenches(trial, times))
+
+
+def mid_single_support(trial, side: str, times, threshold_n: float, margin_s: float) -> np.ndarray:
+    """Where (bool per time) ``side`` is alone on the ground and stays so for ``margin_s`` (s) either way: the other
+    foot's plate reads at most ``threshold_n`` (N, vertical) at every time within ``margin_s``. Away from the other
+    foot's heel strike and toe-off, whose transients a zero-lag filter spreads over about half its period."""
+    times = np.asarray(times, float)
+    other = next(s for s in SIDES if s != side)
+    if other not in trial.feet:
+        return np.ones(len(times), bool)
+    loaded = times[trial.ground_reaction(other, times).force[:, VERTICAL_AXIS] > threshold_n]
+    if loaded.size == 0:
+        return np.ones(len(times), bool)
+    gap = np.min(np.abs(times[:, None] - loaded[None, :]), axis=1)
+    return gap > margin_s
+
+
+def kinematic_knee_moments(model: Model, trial, times, spec: FilterSpec, side: str, frames) -> dict:
+    """External KAM and KFM (N·m, ``{"kam", "kfm"}``) of ``side`` from the trial's inverse dynamics with the
+    stance foot's wrench at ``frames`` (bool per time; single support) replaced by the one the trial's kinematics
+    imply (:func:`~collocate.analysis.mechanics.balancing_wrenches`): the knee moments a residual-free motion with
+    exactly these kinematics would have there; the plates' elsewhere."""
+    q, qd, qdd = trial_kinematics(trial, model, times, spec)
+    wrenches = balancing_wrenches(model, q, qd, qdd, measured_wrenches(trial, times), FOOT_BODY[side], frames)
+    tau = model.inverse_dynamics(q, qd, qdd, wrenches)
+    return knee_moments_of(model, tau, trial_motion(model, trial, times, spec, side), side)
 
 
 def trial_knee_moments(model: Model, trial, times, spec: FilterSpec, side: str, generalized_forces=None) -> dict:

@@ -13,10 +13,8 @@ from __future__ import annotations
 import mujoco
 import numpy as np
 
+from ..conventions import PELVIS_ROTATIONS, PELVIS_TRANSLATIONS
 from ..formulations.schemes import midpoint_states
-
-PELVIS_TRANSLATIONS = ("pelvis_tx", "pelvis_ty", "pelvis_tz")
-PELVIS_ROTATIONS = ("pelvis_tilt", "pelvis_list", "pelvis_rotation")
 
 
 def residuals(model, q, u, a, e, floor_velocity=None) -> np.ndarray:

@@ -22,7 +22,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..conventions import DEFAULT_EVENT_THRESHOLD_N as DEFAULT_THRESHOLD_N
-from ..conventions import GRAVITY, SIDE_SUFFIX, SIDES, UP, side_sign
+from ..conventions import GRAVITY, PELVIS_ROTATIONS, PELVIS_TRANSLATIONS, SIDE_SUFFIX, SIDES, UP, side_sign
 from ..data.grf import cop_from_moment
 from ..data.processing import detect_events, spline_derivatives
 from ..data.trial import FootReaction
@@ -260,6 +260,28 @@ def external_knee_moments(model: Model, motion: Motion, side: str) -> dict:
     """
     q, qd, qdd = motion.model_states(model)
     return knee_moments_of(model, model.inverse_dynamics(q, qd, qdd, foot_wrenches(motion.feet)), motion, side)
+
+
+def balancing_wrenches(model: Model, q, qd, qdd, wrenches: dict, body: str, frames) -> dict:
+    """``wrenches`` (body → (N, 6) array: moment about the ground origin in N·m, then force in N; ground frame) with
+    ``body``'s wrench, at the frames where ``frames`` (bool (N,)) is true, replaced by the one that makes the
+    pelvis rows of the inverse dynamics of q, q̇, q̈ (N × n) vanish. With the other foot off the ground this is the
+    stance foot's wrench that the kinematics alone imply: every residual-free motion with these kinematics has it,
+    whatever its contact model. The pelvis rows are affine in the wrench; a 6 × 6 system per frame."""
+    rows = [model.coordinate_index(c) for c in PELVIS_TRANSLATIONS + PELVIS_ROTATIONS]
+    at = np.flatnonzero(np.asarray(frames, bool))
+    out = {name: np.array(w, float) for name, w in wrenches.items()}
+    out.setdefault(body, np.zeros((len(q), 6)))
+    if at.size == 0:
+        return out
+    q, qd, qdd = (np.asarray(x, float)[at] for x in (q, qd, qdd))
+    given = {name: w[at] for name, w in out.items()}
+    residual = model.inverse_dynamics(q, qd, qdd, given)[:, rows]
+    free = model.inverse_dynamics(q, qd, qdd)[:, rows]
+    unit = np.stack([model.inverse_dynamics(q, qd, qdd, {body: np.eye(6)[j]})[:, rows] - free for j in range(6)],
+                    axis=2)
+    out[body][at] -= np.linalg.solve(unit, residual[:, :, None])[:, :, 0]
+    return out
 
 
 def knee_moments_of(model: Model, tau, motion: Motion, side: str) -> dict:

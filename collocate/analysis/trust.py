@@ -16,6 +16,9 @@ STANCE_COP_WARN_MM = 30.0
 CHANGE_WARN_DEG = 1.0
 #: % of stance: a simulated knee-moment peak farther than this from the trial's is another event of the stance
 PEAK_PHASE_WARN_PCT = 15.0
+#: two values of a knee-moment peak agree within this percentage or this many N·m, whichever is larger (issue 18)
+PEAK_AGREEMENT_PCT = 15.0
+PEAK_AGREEMENT_NM = 3.0
 
 
 def calibration_limit_warnings(offsets: dict, max_horizontal_m: float, max_vertical_m: float) -> list[str]:
@@ -69,6 +72,26 @@ def unfinished_baseline_warnings(baseline) -> list[str]:
     return [f"the simulated baseline did not converge ({baseline.status}): the changes against it compare with an "
             "unfinished solve; those against the measured trial stand beside them (solver.max_iterations, "
             "solver.tolerance)"]
+
+
+def kinematic_moment_warnings(agreement: dict, moments=("kam",)) -> list[str]:
+    """The trial's knee moments (``moments``; by default the KAM, the one a design lowers) from its plates farther,
+    RMS over mid single support, from those its kinematics imply than :data:`PEAK_AGREEMENT_PCT` % of the plates'
+    larger peak and :data:`PEAK_AGREEMENT_NM` (``agreement``:
+    ``summary.json["trial_residuals"]["knee_moments_from_kinematics"]``, which has the KFM's figures too): there the
+    plates' knee moments are not ones a residual-free simulation tracking this motion can reproduce."""
+    if agreement.get("interval_s") is None:
+        return []
+    out = []
+    for name in moments:
+        rms, peak = agreement[f"{name}_rms_nm"], agreement[f"{name}_peak_nm"]
+        if rms > max(PEAK_AGREEMENT_PCT / 100 * abs(peak), PEAK_AGREEMENT_NM):
+            start, end = agreement["interval_s"]
+            out.append(f"in mid single support ({start:.2f}–{end:.2f} s) the {name.upper()} the trial's kinematics "
+                       f"imply (the stance foot's wrench from the pelvis equations) differs from its plates' by "
+                       f"{rms:.1f} N·m RMS, up to {agreement[f'{name}_max_nm']:.1f} (peak {peak:.1f} N·m): the plates' "
+                       "knee moments there are not ones a residual-free simulation of this motion has")
+    return out
 
 
 def peak_phase_warnings(phases: dict, post: str = "the simulated", pre: str = "the trial's") -> list[str]:

@@ -27,7 +27,7 @@ from ..analysis import mechanics, trust
 from ..problem.bounds import BoundContext
 from ..analysis.consistency import describe_trial_residuals, trial_residuals
 from ..model.contact_calibration import fit_sphere_offsets, with_sphere_offsets
-from ..conventions import GRAVITY
+from ..conventions import GRAVITY, PELVIS_ROTATIONS, PELVIS_TRANSLATIONS
 from ..data import DataWarning
 from ..errors import DataError, display_path
 from ..problem.goals import GoalContext
@@ -37,8 +37,8 @@ from ..problem.description import Problem, without_knee_penalties
 from ..problem.file import (check_against_trial, load_problem_model, load_problem_trial, problem_error, resolve,
                             transient_warnings)
 from .profile import build_profile, format_profile
-from ..reference import (measured_foot_cops, measured_foot_forces, trial_inverse_dynamics, trial_kinematics,
-                         trial_knee_moments, trial_motion)
+from ..reference import (kinematic_knee_moments, measured_foot_cops, measured_foot_forces, mid_single_support,
+                         trial_inverse_dynamics, trial_kinematics, trial_knee_moments, trial_motion)
 from .schemes import HERMITE_SIMPSON, TRAPEZOIDAL, HermiteSimpson, midpoint_states, scheme
 from .solution import Solution, check_output_folder, load_points, write_outputs
 from .transcription import Transcription, TrackingOCP, transcribe
@@ -46,6 +46,10 @@ from .transcription import Transcription, TrackingOCP, transcribe
 DEFAULT_THREADS = max(1, min(4, os.cpu_count() or 1))
 #: a mesh this many times finer than the problem's samples the trial's knee moments (the kfm_rule's peak, "pre")
 REFERENCE_GRID_FACTOR = 10
+#: the kinematics-implied knee moments use every this-th sample of the reference grid (half the mesh interval)
+KINEMATIC_GRID_STEP = 5
+#: s: without a filter, mid single support starts and ends this long from the other foot's contacts
+KINEMATIC_MARGIN_S = 0.05
 
 
 @dataclass
@@ -274,6 +278,8 @@ def build(problem: Problem, *, parallel: str = "thread", threads: int = DEFAULT_
     residuals = trial_residuals(model, grid, tau, problem.mass_kg * GRAVITY, problem.height_m)
     stance = _stance_in(trial.events(problem.affected_side, problem.event_threshold_n).stances(), start, end)
     kfm_peaks = mechanics.peaks(grid, moments["kfm"], *stance)
+    residuals["knee_moments_from_kinematics"] = _kinematic_agreement(problem, model, trial, grid, moments, stance)
+    notes += trust.kinematic_moment_warnings(residuals["knee_moments_from_kinematics"])
     error = lambda field, message: problem_error(problem, field, message)  # noqa: E731
     reference = lambda times: trial_kinematics(trial, model, times, problem.filter)  # noqa: E731
     goal_context = GoalContext(model, reference, problem.mass_kg * GRAVITY, trial, max(kfm_peaks), error)
@@ -294,6 +300,30 @@ def build(problem: Problem, *, parallel: str = "thread", threads: int = DEFAULT_
     if verbose:
         print(built.describe())
     return built
+
+
+def _kinematic_agreement(problem: Problem, model: Model, trial, grid, moments: dict, stance) -> dict:
+    """How far the trial's knee moments from its plates (``moments`` on ``grid``, N·m) are from those its
+    kinematics imply (:func:`reference.kinematic_knee_moments`) in mid single support
+    (:func:`reference.mid_single_support`, half the filter's period from the other foot's contacts), on every
+    :data:`KINEMATIC_GRID_STEP`-th sample of ``grid``: RMS and largest difference of the KAM and the KFM (N·m), the
+    interval (s), and the plates' larger peak of each (N·m) for scale."""
+    coarse = grid[::KINEMATIC_GRID_STEP]
+    cutoff = problem.filter.cutoff_hz
+    frames = mid_single_support(trial, problem.affected_side, coarse, problem.event_threshold_n,
+                                0.5 / cutoff if cutoff else KINEMATIC_MARGIN_S)
+    out = {"interval_s": None, "method": "the stance foot's wrench that zeroes the pelvis rows of the trial's "
+                                         "inverse dynamics, against the plates', in mid single support"}
+    if not frames.any() or not set(PELVIS_TRANSLATIONS + PELVIS_ROTATIONS) <= set(model.coordinate_names):
+        return out  # no single support in the window, or no pelvis free joint to balance
+    implied = kinematic_knee_moments(model, trial, coarse, problem.filter, problem.affected_side, frames)
+    out["interval_s"] = [float(coarse[frames][0]), float(coarse[frames][-1])]
+    for m in ("kam", "kfm"):
+        difference = implied[m][frames] - moments[m][::KINEMATIC_GRID_STEP][frames]
+        out[f"{m}_rms_nm"] = float(np.sqrt(np.mean(difference ** 2)))
+        out[f"{m}_max_nm"] = float(np.max(np.abs(difference)))
+        out[f"{m}_peak_nm"] = float(max(mechanics.peaks(grid, moments[m], *stance)))
+    return out
 
 
 def _check_goal_needs(problem: Problem, model: Model) -> None:

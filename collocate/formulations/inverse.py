@@ -31,8 +31,8 @@ import numpy as np
 from scipy.optimize import least_squares
 
 from ..analysis import mechanics
-from ..analysis.consistency import PELVIS_ROTATIONS, PELVIS_TRANSLATIONS, trial_residuals
-from ..conventions import GRAVITY, SIDE_SUFFIX, SIDES
+from ..analysis.consistency import trial_residuals
+from ..conventions import GRAVITY, PELVIS_ROTATIONS, PELVIS_TRANSLATIONS, SIDE_SUFFIX, SIDES
 from ..data.trial import FootReaction
 from ..model.kernels import compiled
 from ..model.model import Model
