@@ -122,7 +122,9 @@ def test_small_calibration_end_to_end(tmp_path, shared_data, capsys):
     predicted = json.loads((tmp_path / "pred" / "calibration.json").read_text())
     assert predicted["weights"] == result["weights"] and "calibrate_on" not in predicted
     assert [(e["natural"], e["modified"]) for e in predicted["test_on"]] == [("walking2", "walkingTO2")]
-    assert (tmp_path / "pred" / "report.html").is_file()
+    page = (tmp_path / "pred" / "report.html").read_text()
+    phases = predicted["test_on"][0]["kam_peak_phases_pct_stance"]  # the report shows where each peak lies
+    assert f"{phases['measured'][1]:.0f} → {phases['predicted'][1]:.0f}" in page
 
     with pytest.raises(CollocateError, match="another calibration"):
         calibrate(load_calibration(with_test), out)

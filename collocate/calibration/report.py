@@ -34,15 +34,24 @@ def _nm(values) -> str:
     return " / ".join(f"{v:.1f}" for v in values) if values else "–"
 
 
+def _phases(entry: dict) -> str:
+    """Where in the stance (%) the measured and the predicted peaks lie, "measured → predicted" per peak."""
+    found = entry.get("kam_peak_phases_pct_stance") or {}
+    measured, predicted = found.get("measured"), found.get("predicted")
+    if not measured or not predicted:
+        return "–"
+    return " / ".join(f"{m:.0f} → {p:.0f}" for m, p in zip(measured, predicted))
+
+
 def pairs_table(entries) -> str:
     rows = "".join(
         f"<tr><th>{_e(role)}</th><td>{_e(e['natural'])} → {_e(e['modified'])}</td>"
         f"<td>{_nm(e['kam_peaks_nm']['measured'])}</td><td>{_nm(e['kam_peaks_nm']['predicted'])}</td>"
-        f"<td class='error'>{_pct(e['error_pct'])}</td><td>{_nm(e['naive']['kam_peaks_nm'])}</td>"
+        f"<td class='error'>{_pct(e['error_pct'])}</td><td>{_phases(e)}</td><td>{_nm(e['naive']['kam_peaks_nm'])}</td>"
         f"<td>{_pct(e['naive']['error_pct'])}</td></tr>" for role, e in entries)
     return ("<table><thead><tr><th></th><th>pair</th><th>measured KAM peaks (N·m)</th><th>predicted</th>"
-            "<th>error</th><th>naive (= natural)</th><th>naive error</th></tr></thead>"
-            f"<tbody>{rows}</tbody></table>")
+            "<th>error</th><th>peaks at (% stance), measured → predicted</th><th>naive (= natural)</th>"
+            f"<th>naive error</th></tr></thead><tbody>{rows}</tbody></table>")
 
 
 def _predicted_curve(out: Path, entry: dict, natural: dict) -> tuple | None:
