@@ -378,6 +378,8 @@ PELVIS_COLUMNS = (("pelvis_force_rms_n", "pelvis force RMS (N)", "N"),
                   ("pelvis_force_max_n", "pelvis force max (N)", "N"),
                   ("pelvis_moment_rms_nm", "pelvis moment RMS (N·m)", "N·m"),
                   ("pelvis_moment_max_nm", "pelvis moment max (N·m)", "N·m"))
+KINEMATIC_COLUMNS = (("kam_rms_nm", "KAM difference RMS (N·m)"), ("kam_max_nm", "KAM difference max (N·m)"),
+                     ("kfm_rms_nm", "KFM difference RMS (N·m)"), ("kfm_max_nm", "KFM difference max (N·m)"))
 
 
 def _residual_table(results, cols) -> str:
@@ -392,13 +394,17 @@ def consistency_section(results) -> str:
     solution = [(f"consistency.{where}.{k}", f"{where} {label}", unit) for where in ("mesh", "midpoint")
                 for k, label, unit in PELVIS_COLUMNS]
     trial = [(f"trial_residuals.{k}", label, unit) for k, label, unit in PELVIS_COLUMNS]
+    kinematic = [(f"trial_residuals.knee_moments_from_kinematics.{k}", label, "N·m") for k, label in KINEMATIC_COLUMNS]
     method = _e(_get(results[0].summary, "consistency.method") or "")
     return (f"<p>Independent check with MuJoCo's own inverse dynamics: {method}. Residual force/moment the model "
             f"would need at the pelvis, at mesh points (≈ constraint tolerance) and midway between collocation "
             f"points (discretization error).</p>{_residual_table(results, solution)}"
             f"<p>The trial itself: pelvis residuals of its inverse dynamics with the measured ground reactions over "
             f"the window. The simulation has no residual actuators, so its ground reactions, and the knee moments "
-            f"after, differ from the plates' by about these loads.</p>{_residual_table(results, trial)}")
+            f"after, differ from the plates' by about these loads.</p>{_residual_table(results, trial)}"
+            f"<p>The trial's knee moments from its plates against those its kinematics imply in mid single support "
+            f"(the stance foot's wrench that zeroes the pelvis residuals): what a residual-free simulation tracking "
+            f"this motion can reproduce.</p>{_residual_table(results, kinematic)}")
 
 
 def _sci(value, key, unit, trial) -> str:
