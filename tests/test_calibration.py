@@ -44,10 +44,10 @@ def _write(tmp_path, data, name="cal.yaml"):
     return path
 
 
-def _shipped(shared_data):
+def _shipped(shared_data, shipped=SHIPPED):
     """The shipped file with paths made absolute (so that it can be written elsewhere)."""
-    data = yaml.safe_load(SHIPPED.read_text())
-    base = SHIPPED.parent
+    data = yaml.safe_load(shipped.read_text())
+    base = shipped.parent
     data["inner_problem"] = str((base / data["inner_problem"]).resolve())
     data["participant"]["model"] = str((base / data["participant"]["model"]).resolve())
     for pair in [data["calibrate_on"], *data["test_on"]]:
@@ -128,6 +128,17 @@ def test_small_calibration_end_to_end(tmp_path, shared_data, capsys):
 
     with pytest.raises(CollocateError, match="another calibration"):
         calibrate(load_calibration(with_test), out)
+
+
+def test_an_inverse_calibration_says_where_its_peaks_lie(tmp_path, shared_data):
+    """The inverse formulation's inner solves report their peaks' phases too (summary.json
+    ``peak_phases_pct_stance``), so its calibration.json holds them: two Latin-hypercube samples of the shipped
+    inverse calibration, each predicted peak in its half of the stance."""
+    data = _shipped(shared_data, SHIPPED.with_name("opencap_subject4_toe_out_inverse.yaml"))
+    data.update(test_on=[], search={"method": "lhs", "samples": 2, "seed": 3}, workers=1)
+    entry = calibrate(load_calibration(_write(tmp_path, data)), tmp_path / "cal")["calibrate_on"]
+    first, second = entry["kam_peak_phases_pct_stance"]["predicted"]
+    assert 0 <= first <= 50 <= second <= 100 and isinstance(entry["warnings"], list)
 
 
 def test_change_prediction_adds_the_simulated_change_to_the_measured_natural_peaks(tmp_path, shared_data):

@@ -684,6 +684,13 @@ class InverseSolution:
             out[m] = {"pre": pre, "nominal": base, "post": post}
         return out
 
+    def peak_phases(self) -> dict:
+        """Where in the affected stance (% of heel strike → toe-off) each KAM and KFM peak of :meth:`peaks` lies:
+        ``pre`` (the trial) and ``post``."""
+        moments, (hs, to) = self.knee_moments(), self.setup.stance
+        return {m: {k: list(mechanics.peak_phases(self.times, moments[f"{m}_{k}"], hs, to)) for k in ("pre", "post")}
+                for m in ("kam", "kfm")}
+
     def residual_loads(self) -> dict:
         """The design's pelvis residual loads (:func:`consistency.trial_residuals` form: RMS and peak, N and N·m)
         and their RMS change from the nominal fit."""
@@ -740,6 +747,7 @@ class InverseSolution:
             "objective": self.objective,
             "objective_terms": self.terms,
             **measured,
+            "peak_phases_pct_stance": self.peak_phases(),
             "paper_outcome": {"reference": "simulated_baseline", **paper_outcome(versus),
                               "vs_measured": paper_outcome(measured)},
             "nominal": {"kam_peaks_nm": peaks["kam"]["nominal"], "kfm_peaks_nm": peaks["kfm"]["nominal"],
