@@ -13,7 +13,7 @@ import dataclasses
 
 import numpy as np
 
-from .conventions import FOOT_BODY, SIDES, VERTICAL_AXIS
+from .conventions import FOOT_BODY, SIDES, VERTICAL_AXIS, other_side
 from .data import Table
 from .data import processing as proc
 from .data.processing import FilterSpec
@@ -85,7 +85,7 @@ def mid_single_support(trial, side: str, times, threshold_n: float, margin_s: fl
     foot's plate reads at most ``threshold_n`` (N, vertical) at every time within ``margin_s``. Away from the other
     foot's heel strike and toe-off, whose transients a zero-lag filter spreads over about half its period."""
     times = np.asarray(times, float)
-    other = next(s for s in SIDES if s != side)
+    other = other_side(side)
     if other not in trial.feet:
         return np.ones(len(times), bool)
     loaded = times[trial.ground_reaction(other, times).force[:, VERTICAL_AXIS] > threshold_n]
