@@ -15,6 +15,7 @@ from collocate.api import solve
 from collocate.calibration import calibrate, load_calibration
 from collocate.calibration.file import Pair
 from collocate.calibration.method import Measured, cross_validation, fit_surrogates, pair_entry, surrogate_minimum
+from collocate.calibration.report import write_report
 from collocate.cli import main
 from collocate.errors import CollocateError, ProblemError
 
@@ -56,6 +57,19 @@ def _shipped(shared_data, shipped=SHIPPED):
     return data
 
 
+def _solve_by_hand(data, natural, weights, toward=None):
+    """The KAM peaks (N·m) of the calibration's inner problem solved with collocate.api.solve on ``natural``, on its
+    own foot path or ``toward`` a modified trial's (offsets fitted to it), with ``weights``."""
+    path = [] if toward is None else [
+        "goals.foot_path.offsets_from=" + json.dumps({k: toward[k] for k in ("ik", "grf", "mapping")})]
+    result = solve(data["inner_problem"], None, [
+        f"model.path={data['participant']['model']}", "participant.mass_kg=62.6", "participant.height_m=1.68",
+        "participant.affected_side=left", f"trial.ik={natural['ik']}", f"trial.grf={natural['grf']}",
+        f"trial.mapping={natural['mapping']}", *data["set"], *path,
+        *(f"{k}={v}" for k, v in weights.items())], verbose=False, simulated_baseline=False)
+    return result.peak_summary()["kam_peaks_nm"]["post"]
+
+
 def test_a_predicted_peak_at_another_phase_than_the_measured_one_is_a_warning():
     """The second KAM peak of a curve without a push-off hump lies at the half's boundary (50 % of the stance) where
     the measured one is at 74 %: the pair's entry warns that the two are different events; at 70 % it does not."""
@@ -77,6 +91,10 @@ def test_a_predicted_peak_at_another_phase_than_the_measured_one_is_a_warning():
     (lambda d: d["calibrate_on"]["modified"].update(name=d["calibrate_on"]["natural"]["name"]),
      "calibrate_on.modified.name", "both named"),
     (lambda d: d.update(test_ons=[]), "test_ons", "unknown key"),
+    (lambda d: d["test_on"].append(d["calibrate_on"]), "test_on[2].modified.name", "calibrated on is no test"),
+    (lambda d: d.update(calibrate_on=[]), "calibrate_on", "at least 1 item"),
+    (lambda d: d.update(calibrate_on=[d["calibrate_on"], {"natural": d["calibrate_on"]["natural"]}]),
+     "calibrate_on[1].modified", "missing required key 'modified'"),
     (lambda d: d["weights"].update({"goals.tracking[7].weight": [1, 10]}), "weights.goals.tracking[7].weight",
      "has 3 item"),
 ])
@@ -159,13 +177,38 @@ def test_change_prediction_adds_the_simulated_change_to_the_measured_natural_pea
     assert peaks["predicted"] == pytest.approx([n + s - b for n, s, b in zip(natural, peaks["simulated"],
                                                                            peaks["baseline"])])
     assert peaks["simulated"] != pytest.approx(peaks["baseline"], abs=0.05)  # the toe-out foot path moved the KAM
-    walking1 = data["calibrate_on"]["natural"]
-    by_hand = solve(data["inner_problem"], None, [
-        f"model.path={data['participant']['model']}", "participant.mass_kg=62.6", "participant.height_m=1.68",
-        "participant.affected_side=left", f"trial.ik={walking1['ik']}", f"trial.grf={walking1['grf']}",
-        f"trial.mapping={walking1['mapping']}", *data["set"],
-        *(f"{k}={v}" for k, v in result["weights"].items())], verbose=False, simulated_baseline=False)
-    assert peaks["baseline"] == pytest.approx(by_hand.peak_summary()["kam_peaks_nm"]["post"], rel=1e-4)
+    by_hand = _solve_by_hand(data, data["calibrate_on"]["natural"], result["weights"])
+    assert peaks["baseline"] == pytest.approx(by_hand, rel=1e-4)
     data["prediction"] = "absolute"
     with pytest.raises(CollocateError, match="another calibration"):
         calibrate(load_calibration(_write(tmp_path, data, "absolute.yaml")), out)
+
+
+def test_a_calibration_on_two_pairs_sums_their_errors(tmp_path, shared_data):
+    """``calibrate_on`` as a list: each weight sample solves both pairs (2 samples × 2 pairs + 1 test pair = 5 inner
+    solves); each pair's entry holds its own solve, whose peaks are those of the inner problem solved by hand toward
+    that pair's modified foot path; a sample's E is the sum of both pairs' squared errors; the weights are the
+    sample's with the least sum; calibration.json lists both pairs."""
+    shipped = _shipped(shared_data)
+    data = dict(shipped, set=["mesh.interval_s=0.03", "solver.max_iterations=200"],
+                calibrate_on=[shipped["calibrate_on"], shipped["test_on"][0]], test_on=[shipped["test_on"][1]],
+                search={"method": "lhs", "samples": 2, "seed": 3}, workers=2)
+    cal = load_calibration(_write(tmp_path, data))
+    assert [p.field for p in cal.calibrate_on] == ["calibrate_on[0]", "calibrate_on[1]"]
+    result = calibrate(cal, tmp_path / "cal")
+    first, second = result["calibrate_on"]
+    assert [(e["natural"], e["modified"]) for e in (first, second, *result["test_on"])] == [
+        ("walking1", "walkingTO1"), ("walking2", "walkingTO2"), ("walking4", "walkingTO3")]
+    assert result["inner_solves"] == 5
+    samples = result["search"]["samples"]
+    for s in samples:
+        assert [r["pair"] for r in s["pairs"]] == ["calibrate_on[0]", "calibrate_on[1]"]
+        assert s["error_nm2"] == pytest.approx(sum(
+            (m - p) ** 2 for e, r in zip((first, second), s["pairs"])
+            for m, p in zip(e["kam_peaks_nm"]["measured"], r["predicted_nm"])))
+    assert result["weights"] == min(samples, key=lambda s: s["error_nm2"])["weights"]
+    walking2, to2 = data["calibrate_on"][1]["natural"], data["calibrate_on"][1]["modified"]
+    by_hand = _solve_by_hand(data, walking2, result["weights"], toward=to2)
+    assert second["kam_peaks_nm"]["predicted"] == pytest.approx(by_hand, rel=1e-4)
+    page = write_report(result, tmp_path / "cal").read_text()
+    assert page.count("<th>calibrated on</th>") == 2 and "calibrate_on[1]: KAM over the stance" in page

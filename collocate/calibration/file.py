@@ -26,7 +26,7 @@ _VALIDATOR = Draft202012Validator(SCHEMA)
 @dataclass(frozen=True)
 class Pair:
     """A natural trial and a modified trial (study-file trial entries, paths absolute); ``field`` locates it in
-    the calibration file (``calibrate_on``, ``test_on[1]``)."""
+    the calibration file (``calibrate_on`` or ``calibrate_on[1]``, ``test_on[1]``)."""
 
     natural: dict
     modified: dict
@@ -46,7 +46,7 @@ class Calibration:
     inner_problem: str
     weights: dict  # dotted field → (low, high)
     participant: dict
-    calibrate_on: Pair
+    calibrate_on: tuple  # the Pairs calibrated on (one, or the file's list)
     test_on: tuple
     sets: tuple
     method: str
@@ -56,6 +56,7 @@ class Calibration:
     seed: int
     workers: int
     prediction: str = "absolute"  # "absolute" | "change" (calibration/schema.py)
+    calibrate_on_list: bool = False  # the file gave calibrate_on as a list (calibration.json mirrors it)
     locations: dict = field(default_factory=dict, compare=False, repr=False)
 
     def error(self, path: str, message: str) -> ProblemError:
@@ -106,9 +107,11 @@ def load_calibration(path: str | os.PathLike) -> Calibration:
     if not os.path.isfile(problem):
         raise fail("inner_problem", f"file not found: {data['inner_problem']} (relative to the calibration file's "
                                     "folder)")
-    pairs = []
-    for name, pair in [("calibrate_on", data["calibrate_on"])] + [(f"test_on[{i}]", p)
-                                                                 for i, p in enumerate(data["test_on"])]:
+    listed = isinstance(data["calibrate_on"], list)
+    calibrated = ([(f"calibrate_on[{i}]", p) for i, p in enumerate(data["calibrate_on"])] if listed
+                  else [("calibrate_on", data["calibrate_on"])])
+    pairs, seen = [], {}
+    for name, pair in calibrated + [(f"test_on[{i}]", p) for i, p in enumerate(data["test_on"])]:
         trials = {}
         for role in ("natural", "modified"):
             trials[role] = _absolute_trial(base, pair[role])
@@ -119,6 +122,12 @@ def load_calibration(path: str | os.PathLike) -> Calibration:
         if trials["natural"]["name"] == trials["modified"]["name"]:
             raise fail(f"{name}.modified.name", f"the natural and the modified trial are both named "
                                                 f"{trials['natural']['name']!r}")
+        names = (trials["natural"]["name"], trials["modified"]["name"])
+        if names in seen:
+            raise fail(f"{name}.modified.name", f"the pair {names[0]} → {names[1]} is {seen[names]} already"
+                                                + (": a pair calibrated on is no test" if name.startswith("test")
+                                                   and seen[names].startswith("calibrate") else ""))
+        seen[names] = name
         pairs.append(Pair(trials["natural"], trials["modified"], name))
     weights = {}
     for key, (low, high) in data["weights"].items():
@@ -132,11 +141,13 @@ def load_calibration(path: str | os.PathLike) -> Calibration:
         raise fail("participant.model", f"file not found: {path_of} (relative to the calibration file's folder)")
     cal = Calibration(
         name=data.get("name") or os.path.splitext(os.path.basename(source))[0], source=os.path.abspath(source),
-        inner_problem=problem, weights=weights, participant=participant, calibrate_on=pairs[0],
-        test_on=tuple(pairs[1:]), sets=tuple(absolute_sets(base, data["set"])), method=data["search"]["method"],
+        inner_problem=problem, weights=weights, participant=participant,
+        calibrate_on=tuple(pairs[:len(calibrated)]), test_on=tuple(pairs[len(calibrated):]),
+        sets=tuple(absolute_sets(base, data["set"])), method=data["search"]["method"],
         samples=int(data["search"]["samples"]), infill_rounds=int(data["search"]["infill_rounds"]),
         infill_per_round=int(data["search"]["infill_per_round"]), seed=int(data["search"]["seed"]),
-        workers=int(data["workers"]), prediction=data["prediction"], locations=locations)
+        workers=int(data["workers"]), prediction=data["prediction"], calibrate_on_list=listed,
+        locations=locations)
     _check_inner(cal)
     return cal
 
@@ -145,14 +156,15 @@ def _check_inner(cal: Calibration) -> None:
     """The inner problem loads on the calibration pair with every weight at its range's middle (log scale), and
     has a foot-path goal; a problem error names the calibration field that caused it where it can."""
     middle = {k: math.sqrt(lo * hi) for k, (lo, hi) in cal.weights.items()}
+    first = cal.calibrate_on[0]
     for key, value in middle.items():
         try:
-            cal.load_inner(cal.calibrate_on, cal.calibrate_on.natural, {key: value})
+            cal.load_inner(first, first.natural, {key: value})
         except ProblemError as exc:
             mine = f"--set {key}" in str(exc.where or "")
             raise cal.error(f"weights.{key}" if mine else "inner_problem",
                             f"{display_path(cal.inner_problem)}: {exc}" if not mine else exc.detail) from None
-    problem = cal.load_inner(cal.calibrate_on, cal.calibrate_on.natural, middle)
+    problem = cal.load_inner(first, first.natural, middle)
     if not any(isinstance(g, FootPath) for g in problem.goals):
         raise cal.error("inner_problem", f"{display_path(cal.inner_problem)} has no foot-path goal "
                                          "(goals.foot_path.weight is 0): the inner solve would not follow the "

@@ -222,12 +222,37 @@ def cross_validation(x: np.ndarray, y: np.ndarray, gps, measured) -> dict:
 
 # ---- the search --------------------------------------------------------------------------------------------------
 
+def _joined(records: list[dict]) -> dict:
+    """One weight sample's record over several calibration pairs: their predicted peaks side by side (None when
+    one solve failed), the first failure's status, the pairs' own records under ``pairs``."""
+    if len(records) == 1:
+        return records[0]
+    failed = next((r for r in records if r["status"] != "success"), None)
+    return {"weights": records[0]["weights"], "kind": records[0]["kind"], "pair": [r["pair"] for r in records],
+            "status": failed["status"] if failed else "success",
+            "predicted_nm": None if failed else [v for r in records for v in r["predicted_nm"]],
+            "cached": all(r["cached"] for r in records), "solves": sum(r["solves"] for r in records),
+            "solves_run": sum(r["solves_run"] for r in records), "pairs": records}
+
+
+def pair_records(cal: Calibration, sample: dict) -> list[dict]:
+    """A search sample's record per calibration pair (``cal.calibrate_on``'s order)."""
+    return sample["pairs"] if len(cal.calibrate_on) > 1 else [sample]
+
+
 def search(cal: Calibration, inner: Inner, measured: list) -> tuple[dict, dict]:
-    """(calibrated weights, the search's record: samples with their E, rounds, surrogate cross-validation)."""
+    """(calibrated weights, the search's record: samples with their E, rounds, surrogate cross-validation).
+    ``measured``: the calibration pairs' measured modified KAM peaks (N·m), pair after pair; with several pairs E
+    is the sum over them and the surrogates model every pair's peaks."""
     d = len(cal.weights)
-    pair = cal.calibrate_on
+    pairs = cal.calibrate_on
+
+    def solve(points, kind):
+        records = inner.run([(pair, to_weights(cal, u)) for u in points for pair in pairs], kind)
+        return [_joined(records[i:i + len(pairs)]) for i in range(0, len(records), len(pairs))]
+
     design = qmc.LatinHypercube(d, seed=cal.seed).random(cal.samples)
-    samples = inner.run([(pair, to_weights(cal, u)) for u in design], "lhs")
+    samples = solve(design, "lhs")
     for s in samples:
         s["error_nm2"] = error_nm2(measured, s["predicted_nm"])
     if not any(s["predicted_nm"] for s in samples):
@@ -246,7 +271,7 @@ def search(cal: Calibration, inner: Inner, measured: list) -> tuple[dict, dict]:
                 avoid = np.vstack([x, *points]) if points else x
                 points.append(surrogate_minimum(gps, measured, d, cal.seed + 100 * r + j,
                                                 OPTIMISM[min(j, len(OPTIMISM) - 1)], avoid))
-            new = inner.run([(pair, to_weights(cal, p)) for p in points], "infill")
+            new = solve(points, "infill")
             for s, p in zip(new, points):
                 s["error_nm2"] = error_nm2(measured, s["predicted_nm"])
                 s["surrogate_nm"] = [float(gp.predict(p[None])[0]) for gp in gps]
@@ -276,10 +301,12 @@ def calibration_key(cal: Calibration) -> str:
     with open(cal.inner_problem, "rb") as f:
         problem = hashlib.sha256(f.read()).hexdigest()
     data = {"weights": cal.weights, "participant": cal.participant, "pairs": [
-        [p.natural, p.modified] for p in (cal.calibrate_on, *cal.test_on)], "sets": cal.sets, "method": cal.method,
+        [p.natural, p.modified] for p in (*cal.calibrate_on, *cal.test_on)], "sets": cal.sets, "method": cal.method,
         "search": [cal.samples, cal.infill_rounds, cal.infill_per_round, cal.seed], "problem": problem}
     if cal.prediction != "absolute":  # (absolute calibrations keep the keys they had)
         data["prediction"] = cal.prediction
+    if cal.calibrate_on_list:  # (the pairs alone do not tell which of them are calibrated on)
+        data["calibrated_on"] = len(cal.calibrate_on)
     return hashlib.sha256(json.dumps(data, sort_keys=True, default=str).encode()).hexdigest()
 
 
@@ -343,16 +370,17 @@ def calibrate(cal: Calibration, output_dir, workers: int | None = None, weights_
         key += "-" + hashlib.sha256(json.dumps(given, sort_keys=True).encode()).hexdigest()[:16]
     check_output(out, key, None if weights_from is None else Path(weights_from))
     out.mkdir(parents=True, exist_ok=True)
-    pairs = ([] if weights_from is not None else [cal.calibrate_on]) + list(cal.test_on)
+    pairs = ([] if weights_from is not None else list(cal.calibrate_on)) + list(cal.test_on)
     measured = {p.field: (measured_kam(cal.load_inner(p, p.modified)), measured_kam(cal.load_inner(p, p.natural)))
                 for p in pairs}
     inner = Inner(cal, out, workers or cal.workers, {f: natural.peaks_nm for f, (_, natural) in measured.items()})
     result = {"calibration": cal.name, "calibration_file": os.path.basename(cal.source), "key": key,
               "prediction": cal.prediction}
     if weights_from is None:
-        weights, record = search(cal, inner, measured[cal.calibrate_on.field][0].peaks_nm)
+        weights, record = search(cal, inner, [v for p in cal.calibrate_on for v in measured[p.field][0].peaks_nm])
         chosen = next(s for s in record["samples"] if s["weights"] == weights)
-        result["calibrate_on"] = pair_entry(cal.calibrate_on, *measured[cal.calibrate_on.field], chosen)
+        entries = [pair_entry(p, *measured[p.field], r) for p, r in zip(cal.calibrate_on, pair_records(cal, chosen))]
+        result["calibrate_on"] = entries if cal.calibrate_on_list else entries[0]
     else:
         weights, record = given, None
         result["weights_from"] = display_path(weights_from)
@@ -371,6 +399,17 @@ def calibrate(cal: Calibration, output_dir, workers: int | None = None, weights_
     return result
 
 
+def result_entries(result: dict) -> list[tuple[str, str, dict]]:
+    """(role, field, entry) of each pair of a calibration.json: the pair(s) calibrated on ("calibrated on",
+    ``calibrate_on`` or ``calibrate_on[i]``), then the test pairs ("predicted", ``test_on[i]``)."""
+    calibrated = result.get("calibrate_on")
+    if isinstance(calibrated, list):
+        out = [("calibrated on", f"calibrate_on[{i}]", e) for i, e in enumerate(calibrated)]
+    else:
+        out = [] if calibrated is None else [("calibrated on", "calibrate_on", calibrated)]
+    return out + [("predicted", f"test_on[{i}]", e) for i, e in enumerate(result["test_on"])]
+
+
 def _curve(m: Measured) -> dict:
     """KAM (N·m) over 0–100 % of the stance (101 samples)."""
     hs, to = m.stance
@@ -380,4 +419,4 @@ def _curve(m: Measured) -> dict:
 
 
 __all__ = ["Measured", "measured_kam", "calibrate", "search", "fit_surrogates", "surrogate_minimum",
-           "cross_validation", "RESULT"]
+           "cross_validation", "result_entries", "RESULT"]

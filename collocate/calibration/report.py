@@ -13,6 +13,7 @@ import numpy as np
 from ..analysis import figures
 from ..analysis.report import STYLE, image
 from ..data import read_storage
+from .method import result_entries
 
 PEAKS = ("first", "second")
 
@@ -89,16 +90,21 @@ def curves_figure(out: Path, field: str, entry: dict, curves: dict):
     return fig
 
 
-def surrogate_figure(cv: dict):
+def surrogate_figure(cv: dict, pairs: list[str] | None = None):
+    """Held-back against true peaks, one panel per surrogate: per calibration pair (labels ``pairs``; one pair
+    unlabelled) its first and second KAM peak."""
     true = np.array([h["true_nm"] for h in cv["held_back"]])
     predicted = np.array([h["predicted_nm"] for h in cv["held_back"]])
+    outputs = true.shape[1]
+    rows = max(1, outputs // len(PEAKS))
     with figures.style():
-        fig, axes = figures.plt.subplots(1, 2, figsize=(8.0, 3.6))
-        for k, ax in enumerate(axes):
+        fig, axes = figures.plt.subplots(rows, len(PEAKS), figsize=(8.0, 3.6 * rows), squeeze=False)
+        for k, ax in enumerate(axes.ravel()[:outputs]):
             ax.plot(true[:, k], predicted[:, k], "o")
             lo, hi = min(true[:, k].min(), predicted[:, k].min()), max(true[:, k].max(), predicted[:, k].max())
             ax.plot([lo, hi], [lo, hi], "k-", lw=0.8)
-            ax.set_xlabel(f"true {PEAKS[k]} KAM peak (N·m)")
+            pair = f"{pairs[k // len(PEAKS)]}: " if pairs and len(pairs) > 1 else ""
+            ax.set_xlabel(f"{pair}true {PEAKS[k % len(PEAKS)]} KAM peak (N·m)")
             ax.set_ylabel("surrogate, held back (N·m)")
             ax.set_title(f"RMSE {cv['rmse_nm'][k]:.2f} N·m ({cv['rmse_pct'][k]:.1f} %)")
         fig.tight_layout()
@@ -120,8 +126,8 @@ def search_figure(samples):
 
 
 def build_page(result: dict, out: Path) -> str:
-    entries = ([("calibrated on", result["calibrate_on"])] if "calibrate_on" in result else []) + \
-              [("predicted", e) for e in result["test_on"]]
+    listed = result_entries(result)
+    entries = [(role, e) for role, _, e in listed]
     weights = "".join(f"<tr><th>{_e(k)}</th><td>{v:.4g}</td></tr>" for k, v in result["weights"].items())
     parts = [f"<p>{result['inner_solves']} inner solve(s) ({result['inner_solves_run']} run here, the rest cached), "
              f"{result['seconds']:.0f} s with {result['workers']} worker(s); method {_e(result['method'])}"
@@ -133,16 +139,15 @@ def build_page(result: dict, out: Path) -> str:
     warned = [w for _, e in entries for w in e.get("warnings", [])]
     if warned:
         parts.append("<ul class='warnings'>" + "".join(f"<li>warning: {_e(w)}</li>" for w in warned) + "</ul>")
-    fields = (["calibrate_on"] if "calibrate_on" in result else []) + [f"test_on[{i}]"
-                                                                       for i in range(len(result["test_on"]))]
-    for field, (_, entry) in zip(fields, entries):
+    for _, field, entry in listed:
         parts.append(_png(curves_figure(out, field, entry, result["curves"][field]),
                           f"{field}: KAM over the stance, measured and predicted (N·m)"))
     search = result.get("search")
     if search:
         parts.append(_png(search_figure(search["samples"]), "Verified error E of each inner solve of the search"))
         if "surrogate" in search:
-            parts.append(_png(surrogate_figure(search["surrogate"]["cross_validation"]),
+            calibrated = [f"{e['natural']} → {e['modified']}" for role, _, e in listed if role == "calibrated on"]
+            parts.append(_png(surrogate_figure(search["surrogate"]["cross_validation"], calibrated),
                               "Surrogate: predicted vs true KAM peaks at held-back samples (leave-one-out)"))
     return (f"<!DOCTYPE html><html lang='en'><head><meta charset='utf-8'><title>collocate calibration: "
             f"{_e(result['calibration'])}</title><style>{STYLE}</style></head><body><h1>collocate calibration: "

@@ -26,7 +26,7 @@ SCHEMA: dict = {
     "$schema": "https://json-schema.org/draft/2020-12/schema",
     "$id": "https://collocate.invalid/schema/calibration.json",
     "title": "collocate calibration file",
-    "description": "Calibrate cost-function weights of an inner problem on one natural → modified pair, then "
+    "description": "Calibrate cost-function weights of an inner problem on natural → modified pairs, then "
                    "predict the modified gait's KAM peaks of other pairs (paper 000; docs/calibration.md).",
     "type": "object", "additionalProperties": False,
     "required": ["inner_problem", "weights", "participant", "calibrate_on", "test_on"],
@@ -45,7 +45,11 @@ SCHEMA: dict = {
                                              "items": {"type": "number", "exclusiveMinimum": 0},
                                              "description": "[low, high], 0 < low < high"}},
         "participant": _PARTICIPANT,
-        "calibrate_on": PAIR,
+        "calibrate_on": {"oneOf": [PAIR, {"type": "array", "items": PAIR, "minItems": 1,
+                                          "description": "several natural → modified pairs, calibrated on "
+                                                         "together: E is the sum over the pairs"}],
+                         "description": "the natural → modified pair the weights are calibrated on (or a list of "
+                                        "pairs: the weights minimise the sum of their errors)"},
         "test_on": {"type": "array", "items": PAIR, "default": [],
                     "description": "more natural → modified pairs, predicted with the calibrated weights"},
         "prediction": {"enum": list(PREDICTIONS), "default": "absolute",

@@ -1,5 +1,5 @@
 """`collocate calibrate CAL.yaml -o DIR [--workers N] [--weights-from DIR0] [--prediction change]`: calibrate an
-inner problem's cost weights on a natural → modified pair and predict the modified KAM peaks of the test pairs
+inner problem's cost weights on natural → modified pairs and predict the modified KAM peaks of the test pairs
 (docs/calibration.md); DIR/calibration.json and DIR/report.html. A rerun resumes (inner solves are cached under
 DIR/inner); a folder of another calibration is refused. Exit status 0 when every prediction was solved, 1 when some
 inner solve failed, 2 when the calibration file is wrong."""
@@ -9,6 +9,7 @@ from __future__ import annotations
 from dataclasses import replace
 
 from ..calibration import calibrate, load_calibration
+from ..calibration.method import result_entries
 from ..calibration.report import write_report
 from ..calibration.schema import PREDICTIONS
 from ..errors import CollocateError, display_path
@@ -49,10 +50,10 @@ def run(args) -> int:
     print(f"calibration {cal.name} ({cal.prediction} prediction): {result['inner_solves']} inner solve(s) "
           f"({result['inner_solves_run']} run, "
           f"the rest cached) in {result['seconds']:.1f} s with {result['workers']} worker(s); weights {weights}")
-    entries = ([result["calibrate_on"]] if "calibrate_on" in result else []) + result["test_on"]
-    for entry in entries:
-        print(("calibrated on " if entry is result.get("calibrate_on") else "predicted ") + _fmt(entry))
+    entries = result_entries(result)
+    for role, _, entry in entries:
+        print(f"{role} {_fmt(entry)}")
         for warning in entry.get("warnings", []):
             print(f"  warning: {warning}")
     print(f"{display_path(args.output)}/calibration.json" + (f", {display_path(report)}" if report else ""))
-    return 0 if all(e["kam_peaks_nm"]["predicted"] is not None for e in entries) else 1
+    return 0 if all(e["kam_peaks_nm"]["predicted"] is not None for _, _, e in entries) else 1
