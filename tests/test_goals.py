@@ -100,8 +100,35 @@ def test_grf_goal_weights_the_vertical_error_by_its_factor(gait3d):
     ref = np.concatenate([simulated[:, k] + error[side] for k, side in enumerate(model.feet)])
     for factor in (0.0, 0.25, 1.0):
         expected = sum(e[0] ** 2 + factor * e[1] ** 2 + e[2] ** 2 for e in error.values()) / body_weight ** 2
-        value = float(GrfTracking.integrand(model, point, ca.DM(ref), ca.DM([1.0, factor])))
+        value = float(GrfTracking.integrand(model, point, ca.DM([*ref, 1.0]), ca.DM([1.0, factor])))
         assert value == pytest.approx(expected, rel=1e-12)
+        # outside the tracked phase (its reference's last value 0) the same error costs nothing
+        assert float(GrfTracking.integrand(model, point, ca.DM([*ref, 0.0]), ca.DM([1.0, factor]))) == 0.0
+
+
+def test_grf_goal_in_double_support_tracks_where_both_plates_carry_the_body(gait3d):
+    """Plates that load the right foot over 0–0.62 s and the left over 0.50–1.10 s (a weight transfer from 0.50 to
+    0.62 s, the vertical forces ramping through 20 N at each end): ``phase: double_support`` tracks the forces at
+    the times between 0.50 and 0.62 s only (within one 10 ms sample of the ends), ``stance`` at every time."""
+
+    class Plates:
+        def ground_reaction(self, side, times):
+            on, off = {"right": (0.0, 0.62), "left": (0.50, 1.10)}[side]
+            vertical = 700.0 * np.clip(np.minimum(times - on, off - times) / 0.05, 0.0, 1.0)  # N; > 20 N inside
+            return SimpleNamespace(force=np.column_stack([0.1 * vertical, vertical, -0.05 * vertical]))
+
+    times = np.arange(0.0, 1.1001, 0.01)
+    ctx = SimpleNamespace(trial=Plates(), model=gait3d)
+    stance = GrfTracking(1.0).reference(ctx, times)
+    double = GrfTracking(1.0, phase="double_support").reference(ctx, times)
+    plates = np.hstack([ctx.trial.ground_reaction(side, times).force for side in gait3d.feet])
+    np.testing.assert_allclose(stance[:, :-1], plates)  # the forces are the plates' in either phase
+    np.testing.assert_allclose(double[:, :-1], plates)
+    assert np.all(stance[:, -1] == 1.0)
+    inside = (times > 0.50 + 0.011) & (times < 0.62 - 0.011)
+    outside = (times < 0.50 - 0.001) | (times > 0.62 + 0.001)
+    assert np.all(double[inside, -1] == 1.0) and np.all(double[outside, -1] == 0.0)
+    assert GrfTracking.reference_count(gait3d) == double.shape[1] == 3 * len(gait3d.feet) + 1
 
 
 def _cop_goal_values(model, q, qd, ref):

@@ -217,15 +217,21 @@ class WeightedGoal(Goal):
         return cls(float(spec["weight"])) if spec["weight"] else None
 
 
+GRF_PHASES = ("stance", "double_support")  # where goals.grf_tracking applies (GrfTracking.phase)
+
+
 @dataclass(frozen=True)
 class GrfTracking(WeightedGoal):
-    """weight·Σ_feet |D·(F_sim − F_measured)|² / (body weight)²: each foot's measured ground reaction force (N,
+    """weight·m(t)·Σ_feet |D·(F_sim − F_measured)|² / (body weight)²: each foot's measured ground reaction force (N,
     ground frame, dimensionless after division by the body weight), D = diag(1, √vertical_factor, 1) (the
-    vertical component's squared error × ``vertical_factor``; 0 tracks the shear forces alone). Not part of paper
-    004."""
+    vertical component's squared error × ``vertical_factor``; 0 tracks the shear forces alone); m(t) = 1 over the
+    whole window (``phase: stance``) or only where the plates load both feet (``double_support``: each foot's
+    vertical force above the event threshold, 20 N), where the weight passes from one foot to the other. Not part
+    of paper 004."""
 
     weight: float = 0.0
     vertical_factor: float = 1.0
+    phase: str = "stance"
 
     key: ClassVar[str] = "grf_tracking"
     needs: ClassVar[tuple[str, ...]] = ("foot_force", "trial")
@@ -237,7 +243,10 @@ class GrfTracking(WeightedGoal):
             **weight_schema("", "(force / body weight)²")["properties"],
             "vertical_factor": {"type": "number", "minimum": 0, "default": 1.0,
                                 "description": "factor on the vertical component's squared error (0: the "
-                                               "horizontal, shear forces alone; 1: the whole force)"}}}
+                                               "horizontal, shear forces alone; 1: the whole force)"},
+            "phase": {"enum": list(GRF_PHASES), "default": "stance",
+                      "description": "where the forces are tracked: stance (the whole window) or double_support "
+                                     "(only where the plates load both feet, vertical force above 20 N each)"}}}
 
     @classmethod
     def parameter_count(cls, model):
@@ -248,26 +257,35 @@ class GrfTracking(WeightedGoal):
 
     @classmethod
     def from_spec(cls, spec, build):
-        return cls(float(spec["weight"]), float(spec["vertical_factor"])) if spec["weight"] else None
+        if not spec["weight"]:
+            return None
+        return cls(float(spec["weight"]), float(spec["vertical_factor"]), spec.get("phase", "stance"))
 
     @classmethod
     def reference_count(cls, model):
-        return 3 * len(model.feet)
+        return 3 * len(model.feet) + 1
 
     @classmethod
     def integrand(cls, model, point, ref, par):
-        error = (ca.vec(point.foot_force) - ref) / point.body_weight
+        error = (ca.vec(point.foot_force) - ref[:-1]) / point.body_weight
         factor = ca.vertcat(*[par[1] if i % 3 == VERTICAL_AXIS else 1 for i in range(error.numel())])
-        return par[0] * ca.sum1(factor * error ** 2)
+        return ref[-1] * par[0] * ca.sum1(factor * error ** 2)
 
     def reference(self, ctx, times):
-        forces = np.stack([ctx.trial.ground_reaction(side, times).force for side in ctx.model.feet], axis=2)
-        return forces.reshape(len(times), -1, order="F")
+        reactions = [ctx.trial.ground_reaction(side, times) for side in ctx.model.feet]
+        forces = np.stack([r.force for r in reactions], axis=2).reshape(len(times), -1, order="F")
+        if self.phase == "double_support":
+            loaded = np.all([r.force[:, VERTICAL_AXIS] > DEFAULT_EVENT_THRESHOLD_N for r in reactions], axis=0)
+        else:
+            loaded = np.ones(len(times), bool)
+        return np.column_stack([forces, loaded.astype(float)])
 
     def describe(self):
-        if self.vertical_factor == 1.0:
+        extra = ([] if self.vertical_factor == 1.0 else [f"vertical × {self.vertical_factor:g}"]) + \
+                ([] if self.phase == "stance" else [f"{self.phase.replace('_', ' ')} only"])
+        if not extra:
             return super().describe()
-        return f"{self.key} (weight {self.weight:g}; vertical × {self.vertical_factor:g})"
+        return f"{self.key} (weight {self.weight:g}; {'; '.join(extra)})"
 
 
 def _loaded_cop_misfit(point: Point, k: int, cx, cz):
