@@ -109,7 +109,8 @@ def test_grf_goal_weights_the_vertical_error_by_its_factor(gait3d):
 def test_grf_goal_in_double_support_tracks_where_both_plates_carry_the_body(gait3d):
     """Plates that load the right foot over 0–0.62 s and the left over 0.50–1.10 s (a weight transfer from 0.50 to
     0.62 s, the vertical forces ramping through 20 N at each end): ``phase: double_support`` tracks the forces at
-    the times between 0.50 and 0.62 s only (within one 10 ms sample of the ends), ``stance`` at every time."""
+    the times between 0.50 and 0.62 s only (within one 10 ms sample of the ends), ``stance`` at every time; with
+    the problem's event threshold at 350 N (half the plateau) the double support is 0.525–0.595 s."""
 
     class Plates:
         def ground_reaction(self, side, times):
@@ -118,7 +119,7 @@ def test_grf_goal_in_double_support_tracks_where_both_plates_carry_the_body(gait
             return SimpleNamespace(force=np.column_stack([0.1 * vertical, vertical, -0.05 * vertical]))
 
     times = np.arange(0.0, 1.1001, 0.01)
-    ctx = SimpleNamespace(trial=Plates(), model=gait3d)
+    ctx = SimpleNamespace(trial=Plates(), model=gait3d, event_threshold_n=20.0)
     stance = GrfTracking(1.0).reference(ctx, times)
     double = GrfTracking(1.0, phase="double_support").reference(ctx, times)
     plates = np.hstack([ctx.trial.ground_reaction(side, times).force for side in gait3d.feet])
@@ -129,6 +130,10 @@ def test_grf_goal_in_double_support_tracks_where_both_plates_carry_the_body(gait
     outside = (times < 0.50 - 0.001) | (times > 0.62 + 0.001)
     assert np.all(double[inside, -1] == 1.0) and np.all(double[outside, -1] == 0.0)
     assert GrfTracking.reference_count(gait3d) == double.shape[1] == 3 * len(gait3d.feet) + 1
+    high = GrfTracking(1.0, phase="double_support").reference(SimpleNamespace(**{**vars(ctx), "event_threshold_n":
+                                                                                  350.0}), times)[:, -1]
+    assert np.all(high[(times > 0.525 + 0.011) & (times < 0.595 - 0.011)] == 1.0)
+    assert np.all(high[(times < 0.525 - 0.001) | (times > 0.595 + 0.001)] == 0.0)
 
 
 def _cop_goal_values(model, q, qd, ref):

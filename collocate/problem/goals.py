@@ -49,8 +49,9 @@ class Point:
 class GoalContext:
     """What a goal may read when it turns into numbers: the model, the reference motion ``reference(times) ->
     (q, u, a)`` (each len(times) × n), the trial (None for a synthetic reference), the body weight (N), the trial's
-    peak external knee flexion moment (N·m, None when not computed) and ``error(field, message)`` that makes an
-    error naming the problem file's field."""
+    peak external knee flexion moment (N·m, None when not computed), ``error(field, message)`` that makes an
+    error naming the problem file's field, and the problem's event threshold (N of vertical force: a foot is
+    loaded above it, ``trial.event_threshold_n``)."""
 
     model: object
     reference: object
@@ -58,6 +59,7 @@ class GoalContext:
     trial: object = None
     kfm_peak_nm: float | None = None
     error: object = None
+    event_threshold_n: float = DEFAULT_EVENT_THRESHOLD_N
 
 
 class Goal:
@@ -226,8 +228,8 @@ class GrfTracking(WeightedGoal):
     ground frame, dimensionless after division by the body weight), D = diag(1, √vertical_factor, 1) (the
     vertical component's squared error × ``vertical_factor``; 0 tracks the shear forces alone); m(t) = 1 over the
     whole window (``phase: stance``) or only where the plates load both feet (``double_support``: each foot's
-    vertical force above the event threshold, 20 N), where the weight passes from one foot to the other. Not part
-    of paper 004."""
+    vertical force above the problem's event threshold, ``trial.event_threshold_n``), where the weight passes from
+    one foot to the other. Not part of paper 004."""
 
     weight: float = 0.0
     vertical_factor: float = 1.0
@@ -246,7 +248,8 @@ class GrfTracking(WeightedGoal):
                                                "horizontal, shear forces alone; 1: the whole force)"},
             "phase": {"enum": list(GRF_PHASES), "default": "stance",
                       "description": "where the forces are tracked: stance (the whole window) or double_support "
-                                     "(only where the plates load both feet, vertical force above 20 N each)"}}}
+                                     "(only where the plates load both feet: each foot's vertical force above "
+                                     "trial.event_threshold_n)"}}}
 
     @classmethod
     def parameter_count(cls, model):
@@ -259,7 +262,7 @@ class GrfTracking(WeightedGoal):
     def from_spec(cls, spec, build):
         if not spec["weight"]:
             return None
-        return cls(float(spec["weight"]), float(spec["vertical_factor"]), spec.get("phase", "stance"))
+        return cls(float(spec["weight"]), float(spec["vertical_factor"]), spec["phase"])
 
     @classmethod
     def reference_count(cls, model):
@@ -275,7 +278,7 @@ class GrfTracking(WeightedGoal):
         reactions = [ctx.trial.ground_reaction(side, times) for side in ctx.model.feet]
         forces = np.stack([r.force for r in reactions], axis=2).reshape(len(times), -1, order="F")
         if self.phase == "double_support":
-            loaded = np.all([r.force[:, VERTICAL_AXIS] > DEFAULT_EVENT_THRESHOLD_N for r in reactions], axis=0)
+            loaded = np.all([r.force[:, VERTICAL_AXIS] > ctx.event_threshold_n for r in reactions], axis=0)
         else:
             loaded = np.ones(len(times), bool)
         return np.column_stack([forces, loaded.astype(float)])
