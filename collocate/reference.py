@@ -13,7 +13,7 @@ import dataclasses
 
 import numpy as np
 
-from .conventions import FOOT_BODY, SIDES, VERTICAL_AXIS, other_side
+from .conventions import FOOT_BODY, PELVIS_ROTATIONS, PELVIS_TRANSLATIONS, SIDES, VERTICAL_AXIS, other_side
 from .data import Table
 from .data import processing as proc
 from .data.processing import FilterSpec
@@ -78,6 +78,18 @@ def trial_inverse_dynamics(model: Model, trial, times, spec: FilterSpec = Filter
     """Generalized forces (len(times) × n; N·m / N) of the trial's motion with its measured ground reactions."""
     q, qd, qdd = trial_kinematics(trial, model, times, spec)
     return model.inverse_dynamics(q, qd, qdd, measured_wrenches(trial, times))
+
+
+def trial_pelvis_loads(model: Model, trial, times, spec: FilterSpec = FilterSpec()) -> np.ndarray:
+    """The trial's pelvis residual loads (len(times) × n; N on pelvis_tx/ty/tz along the ground axes, N·m on the
+    pelvis rotations, 0 on every other coordinate): the pelvis rows of :func:`trial_inverse_dynamics`, the loads the
+    trial's motion needs on the pelvis beyond its measured ground reactions."""
+    tau = trial_inverse_dynamics(model, trial, times, spec)
+    out = np.zeros_like(tau)
+    pelvis = [model.coordinate_index(c) for c in PELVIS_TRANSLATIONS + PELVIS_ROTATIONS
+              if c in model.coordinate_names]
+    out[:, pelvis] = tau[:, pelvis]
+    return out
 
 
 def mid_single_support(trial, side: str, times, threshold_n: float, margin_s: float) -> np.ndarray:

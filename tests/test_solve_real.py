@@ -8,7 +8,6 @@ from __future__ import annotations
 
 import json
 
-import mujoco
 import numpy as np
 import pytest
 
@@ -21,6 +20,7 @@ from collocate.problem.file import load_problem
 from collocate.reference import trial_kinematics
 
 from .conftest import ROOT
+from .newton_oracle import lacking_force
 from .opensim_oracle import requires_opensim, run_opensim
 
 GUPTA = ROOT / "problems" / "gupta2022_kam_reduction.yaml"
@@ -340,20 +340,8 @@ def test_trial_residuals_obey_newtons_second_law(rcnl_kam):
     reported = summary["trial_residuals"]["per_coordinate"]
     times = setup.knee_moments_pre["time"]
     q, qd, qdd = trial_kinematics(setup.trial, model, times, setup.problem.filter)
-    qpos = np.array(model.expansion_function.map(len(times))(q.T, qd.T, qdd.T)[0]).T
-    mj = model.compile_fresh()
-    data = mujoco.MjData(mj)
-    com = np.zeros((len(times), 3))
-    for k, qp in enumerate(qpos):
-        data.qpos[:] = qp
-        mujoco.mj_kinematics(mj, data)
-        mujoco.mj_comPos(mj, data)
-        com[k] = model.ground_rotation.T @ (data.subtree_com[0] - model.ground_origin)  # ground frame, m
-    dt = np.diff(times).mean()
-    accel = np.gradient(np.gradient(com, dt, axis=0), dt, axis=0)
-    gravity = model.ground_rotation.T @ mj.opt.gravity
     grf = sum(setup.trial.ground_reaction(side, times).force for side in ("right", "left"))
-    newton = mj.body_subtreemass[0] * (accel - gravity) - grf  # N, ground frame
+    newton = lacking_force(model, times, q, qd, qdd, grf)  # N, ground frame
     inner = slice(5, -5)  # np.gradient is one-sided at the ends
     for axis, name in enumerate(("pelvis_tx", "pelvis_ty", "pelvis_tz")):
         expected = float(np.sqrt(np.mean(newton[inner, axis] ** 2)))

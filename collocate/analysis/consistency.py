@@ -99,20 +99,30 @@ def trial_residuals(model, times, generalized_forces, body_weight_n: float, heig
 
 
 def consistency_check(solution) -> dict:
-    """``{"mesh": {...}, "midpoint": {...}}`` pelvis residual RMS (N, N·m) and largest residual per coordinate."""
+    """``{"mesh": {...}, "midpoint": {...}}`` pelvis residual RMS (N, N·m) and largest residual per coordinate,
+    beyond the solution's prescribed loads (``dynamics.pelvis_loads``) where it has them."""
     model = solution.model
     mesh = solution.mesh
     belt = solution.floor_velocity
     r_mesh = residuals(model, solution.q[mesh], solution.u[mesh], solution.a[mesh], solution.e[mesh], belt)
-    _, qm, um, am, em = midpoint_states(solution.times, solution.q, solution.u, solution.a, solution.e)
+    tm, qm, um, am, em = midpoint_states(solution.times, solution.q, solution.u, solution.a, solution.e)
     r_mid = residuals(model, qm, um, am, em, belt)
+    method = "mujoco.mj_inverse minus contact Jᵀf (mj_jac) and actuator torques; pelvis rows"
+    loads_mesh, loads_mid = solution.prescribed_loads(solution.times[mesh]), solution.prescribed_loads(tm)
+    if loads_mesh is not None:
+        dofs = [c.dof_index for c in model.coordinates]
+        r_mesh[:, dofs] -= loads_mesh
+        r_mid[:, dofs] -= loads_mid
+        method += ", minus the prescribed pelvis loads (dynamics.pelvis_loads)"
     return {"mesh": _summarize(model, solution.q[mesh], r_mesh), "midpoint": _summarize(model, qm, r_mid),
-            "method": "mujoco.mj_inverse minus contact Jᵀf (mj_jac) and actuator torques; pelvis rows"}
+            "method": method}
 
 
-def describe_trial_residuals(residuals: dict) -> str:
-    """One line: the trial's pelvis residual RMS (:func:`trial_residuals`) and what it means for the solve."""
+def describe_trial_residuals(residuals: dict, prescribed: bool = False) -> str:
+    """One line: the trial's pelvis residual RMS (:func:`trial_residuals`) and what it means for the solve, whose
+    dynamics have them as ``prescribed`` loads or not (``dynamics.pelvis_loads``)."""
+    meaning = ("prescribed as known pelvis loads (dynamics.pelvis_loads: trial_residuals)" if prescribed else
+               "with no residual actuators the simulated ground reactions must supply them")
     return (f"trial inverse dynamics: pelvis residuals {residuals['pelvis_force_rms_n']:.0f} N "
             f"({residuals['pelvis_force_rms_pct_bw']:.1f} % BW), {residuals['pelvis_moment_rms_nm']:.0f} N·m "
-            f"({residuals['pelvis_moment_rms_pct_bwht']:.1f} % BW·Ht) RMS over the window; with no residual "
-            "actuators the simulated ground reactions must supply them")
+            f"({residuals['pelvis_moment_rms_pct_bwht']:.1f} % BW·Ht) RMS over the window; {meaning}")

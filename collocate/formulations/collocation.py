@@ -13,6 +13,7 @@ A formulation is anything with this shape (docs/architecture.md): ``build(proble
 
 from __future__ import annotations
 
+import functools
 import os
 import sys
 import tempfile
@@ -38,7 +39,8 @@ from ..problem.file import (check_against_trial, load_problem_model, load_proble
                             transient_warnings)
 from .profile import build_profile, format_profile
 from ..reference import (kinematic_knee_moments, measured_foot_cops, measured_foot_forces, mid_single_support,
-                         trial_inverse_dynamics, trial_kinematics, trial_knee_moments, trial_motion)
+                         trial_inverse_dynamics, trial_kinematics, trial_knee_moments, trial_motion,
+                         trial_pelvis_loads)
 from .schemes import HERMITE_SIMPSON, TRAPEZOIDAL, HermiteSimpson, midpoint_states, scheme
 from .solution import Solution, check_output_folder, load_points, write_outputs
 from .transcription import Transcription, TrackingOCP, transcribe
@@ -102,7 +104,7 @@ class CollocationProblem:
                                             if p.kfm_ceiling is not None else ""))
         if self.contact_calibration is not None:
             lines.append(self.contact_calibration.describe())
-        lines.append(describe_trial_residuals(self.trial_residuals))
+        lines.append(describe_trial_residuals(self.trial_residuals, self.ocp.prescribed_loads is not None))
         lines += [f"warning: {w}" for w in self.warnings]
         return "\n".join(lines)
 
@@ -292,6 +294,8 @@ def build(problem: Problem, *, parallel: str = "thread", threads: int = DEFAULT_
                       reference=reference, goals=problem.goals, goal_context=goal_context,
                       guess_excitation=_guess_excitation(problem, model, trial), mass_kg=problem.mass_kg,
                       bounds=problem.bounds, bound_context=bound_context, floor_velocity=floor_velocity)
+    if problem.pelvis_loads == "trial_residuals":
+        ocp = replace(ocp, prescribed_loads=_pelvis_loads(problem, model, trial))
     t1 = time.perf_counter()
     tr = transcribe(ocp, parallel=parallel, threads=threads, compile_kernels=compile_kernels)
     stages = {"problem and data": t1 - t0, "transcription": time.perf_counter() - t1}
@@ -325,6 +329,17 @@ def _kinematic_agreement(problem: Problem, model: Model, trial, grid, moments: d
         out[f"{m}_max_nm"] = float(np.max(np.abs(difference)))
         out[f"{m}_peak_nm"] = float(max(mechanics.peaks(grid, moments[m], *stance)))
     return out
+
+
+def _pelvis_loads(problem: Problem, model: Model, trial):
+    """``times -> (len(times), n)`` the trial's pelvis residual loads (:func:`reference.trial_pelvis_loads`; N,
+    N·m), for ``dynamics.pelvis_loads: trial_residuals``; a :class:`ProblemError` when the model has no pelvis
+    free joint to load."""
+    missing = [c for c in PELVIS_TRANSLATIONS + PELVIS_ROTATIONS if c not in model.coordinate_names]
+    if missing:
+        raise problem_error(problem, "dynamics.pelvis_loads", f"trial_residuals loads the six pelvis coordinates, "
+                            f"and the model lacks {', '.join(missing)}; use none")
+    return functools.partial(trial_pelvis_loads, model, trial, spec=problem.filter)
 
 
 def _check_goal_needs(problem: Problem, model: Model) -> None:

@@ -378,6 +378,10 @@ def _check_model(problem: Problem, model: Model) -> None:
     if missing:
         raise problem_error(problem, "model", f"the inverse formulation needs the bodies {', '.join(missing)} "
                             "(trunk orientation and foot paths)")
+    if problem.pelvis_loads != "none":
+        raise problem_error(problem, "dynamics.pelvis_loads", f"{problem.pelvis_loads} is for the collocation "
+                            "formulation; the inverse formulation's ground reactions are varied and its pelvis "
+                            "residuals penalized (inverse.weights.pelvis_residual_*): leave it at none")
 
 
 def build(problem: Problem, verbose: bool = True, compile_kernels: bool | str | None = False,

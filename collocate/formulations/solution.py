@@ -72,7 +72,7 @@ class Solution:
     def from_result(cls, setup, tr, result, build_seconds, peak_memory_mb, profile=None):
         values = tr.unpack(result.x)
         terms = {name: float(v) for name, v in tr.cost_terms(x=result.x).items()}  # per goal
-        g = np.array(ca.Function("g", [tr.nlp["x"]], [tr.nlp["g"]])(result.x)).ravel()
+        g = np.array(ca.Function("g", [tr.nlp["x"]], [tr.nlp["g"]])(result.x)).ravel() - tr.lbg  # equalities
         worst = np.argsort(-np.abs(g))[:10]
         violated = [{"constraint": tr.constraint_names[i], "value": float(g[i])} for i in worst
                     if abs(g[i]) > 1e-4] if not result.success else []
@@ -84,6 +84,12 @@ class Solution:
     @property
     def model(self):
         return self.setup.model
+
+    def prescribed_loads(self, times) -> np.ndarray | None:
+        """The known loads on the unactuated coordinates at ``times`` (len × n; N, N·m; ``dynamics.pelvis_loads``),
+        or None when there are none."""
+        loads = self.transcription.ocp.prescribed_loads
+        return None if loads is None else loads(np.asarray(times, float))
 
     @property
     def warnings(self) -> list:
@@ -455,6 +461,7 @@ def summary_dict(solution: Solution, log: Path | None = None) -> dict:
         "kfm_ceiling": _kfm_ceiling(solution),
         "tracking_quality": solution.tracking_quality(),
         "trial_residuals": solution.setup.trial_residuals,
+        "pelvis_loads": solution.setup.problem.pelvis_loads,  # dynamics.pelvis_loads: trial_residuals prescribes them
         "floor_velocity_m_s": [float(v) for v in solution.floor_velocity],
         "window_s": [solution.setup.start, solution.setup.end],
         "stance_s": [float(t) for t in solution.setup.knee_moments_pre["stance"]],  # the trial's affected stance

@@ -4,7 +4,7 @@
 States q (rad/m) and u = q̇, accelerations a = q̈ (algebraic variables at every collocation point, as Moco's
 implicit mode), excitations e ∈ [−1, 1]. At every collocation point the inverse-dynamics residual with the
 foot–ground contact forces equals the actuator torques, τ_ID(q, u, a) = B·diag(F_opt)·e, with unactuated rows
-(the six pelvis coordinates) equal to zero: no residual actuators.
+(the six pelvis coordinates) equal to zero: no residual actuators (or to known loads, ``prescribed_loads``).
 
 The scheme (:mod:`collocate.formulations.schemes`) places the points, weights the cost and defines the defects; the
 goals (:mod:`collocate.problem.goals`) give the cost integrand; the path bounds (:mod:`collocate.problem.bounds`)
@@ -58,7 +58,10 @@ class TrackingOCP:
     ``reference(times) -> (q, u, a)`` each (len(times), n) in rad/m (per s, per s²): the data to track, the initial
     guess and the variable scales; ``goals``: the cost terms with the ``goal_context`` they take their numbers
     from; ``bounds``: the path bounds with their ``bound_context`` (on top of the model's ranges and e ∈ [−1, 1]);
-    ``guess_excitation(times)`` (len, na); ``floor_velocity`` (3,) m/s, ground frame (a treadmill belt).
+    ``guess_excitation(times)`` (len, na); ``floor_velocity`` (3,) m/s, ground frame (a treadmill belt);
+    ``prescribed_loads(times) -> (len(times), n)``: known generalized forces (N, N·m) on unactuated coordinates
+    besides the contact's (the trial's pelvis residuals, ``dynamics.pelvis_loads``), which the dynamics rows
+    equal instead of zero; None: none.
     """
 
     model: Model
@@ -74,6 +77,7 @@ class TrackingOCP:
     bounds: tuple[PathBound, ...] = ()
     bound_context: BoundContext | None = None
     floor_velocity: np.ndarray = field(default_factory=lambda: np.zeros(3))
+    prescribed_loads: object = None
 
     @property
     def goal_types(self) -> tuple[type, ...]:
@@ -390,6 +394,8 @@ def transcribe(ocp: TrackingOCP, parallel: str = "serial", threads: int = 1,
     goal_names = [g.key for g in ocp.goals]
     terms = ca.Function("cost_terms", [x], costs, ["x"], goal_names)
     zeros = np.zeros(g.numel())
+    if ocp.prescribed_loads is not None:  # τ_ID(q, u, a) − B·e = the known loads, row by row
+        zeros[:n * M] = (ocp.prescribed_loads(times) / _row_scales(model, ocp.mass_kg)).ravel()
     return Transcription(ocp, times, nlp, lbx, ubx, x0, zeros, zeros.copy(), scale, names, terms,
                          time.perf_counter() - t_start, derivatives, kind, keep, P)
 

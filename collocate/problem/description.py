@@ -19,6 +19,10 @@ from ..data.processing import FilterSpec
 from .goals import Effort, Goal
 from .inverse import InverseSettings
 
+#: ``dynamics.pelvis_loads``: "none", no loads on the pelvis but the contact's (paper 004: no residual actuators);
+#: "trial_residuals", the pelvis rows of the trial's own inverse dynamics as known loads (N, N·m)
+PELVIS_LOADS = ("none", "trial_residuals")
+
 
 @dataclass(frozen=True)
 class Window:
@@ -50,6 +54,7 @@ class Problem:
     mesh_interval_s: float = 0.01
     transcription: str = "trapezoidal"
     formulation: str = "collocation"  # "collocation" (paper 004) | "inverse" (papers 002, 001, 003)
+    pelvis_loads: str = "none"  # PELVIS_LOADS: known loads on the pelvis coordinates besides the contact's
     inverse: InverseSettings = InverseSettings()  # the inverse formulation's settings
     goals: tuple[Goal, ...] = ()  # the cost terms (collocate.problem.goals), summed in this order
     # contact_calibration: fit the spheres' body-frame positions to the trial (not in paper 004; see

@@ -438,6 +438,7 @@ class _Builder:
             window=self.window(raw.get("window", {}), data["window"]),
             mesh_interval_s=float(data["mesh"]["interval_s"]), transcription=data["transcription"],
             formulation=data["formulation"], inverse=InverseSettings.from_spec(data["inverse"]),
+            pelvis_loads=data["dynamics"]["pelvis_loads"],
             goals=goals_from_spec(data["goals"], self),
             calibrate_contact=bool(data["contact_calibration"]["enabled"]),
             calibration_max_offset_m=(float(data["contact_calibration"]["max_horizontal_offset_m"]),

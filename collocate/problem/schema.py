@@ -9,6 +9,7 @@ suffix are in model units (rad for hinges, m for slides). See ``docs/problem-fil
 from __future__ import annotations
 
 from ..data.processing import DEFAULT_CUTOFF_HZ, DEFAULT_ORDER
+from .description import PELVIS_LOADS
 from .goals import goals_schema
 from .inverse import inverse_schema
 
@@ -117,6 +118,16 @@ SCHEMA: dict = {
                                        "inverse)"},
         "transcription": {"enum": ["trapezoidal", "hermite-simpson"], "default": "trapezoidal",
                           "description": "collocation scheme"},
+        "dynamics": _obj("the simulation's dynamics beyond the model (collocation formulation)", {
+            "pelvis_loads": {"enum": list(PELVIS_LOADS), "default": "none",
+                             "description": "none: no residual actuators (paper 004), the contact supplies every "
+                                            "load on the pelvis; trial_residuals: the pelvis rows of the trial's own "
+                                            "inverse dynamics (filtered IK, measured GRF; N on pelvis_tx/ty/tz, "
+                                            "ground axes, N·m on the pelvis rotations) applied as known "
+                                            "time-varying loads, the same in the design and its simulated "
+                                            "baseline, so that the trial itself is a dynamically consistent "
+                                            "motion of the simulation (docs/validation.md)"},
+        }, default={}),
         "inverse": inverse_schema(),
         "goals": goals_schema(),
         "contact_calibration": _obj("participant-specific contact: before the solve, move each contact sphere "
