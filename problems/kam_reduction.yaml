@@ -44,10 +44,23 @@ trial:
 # (KAM1, KAM2, KFM1, KFM2) on 4, 4, 5, 4 → 9, 13, 10, 1 of 15; joint angles 0.57° → 0.41° RMS from IK; but the
 # vertical GRF 9.5 → 13.7 % BW RMS, and the second KFM peak (push-off) is too high on 14 of 15 (a rigid foot,
 # mtp locked). cop_weight 0.003 / 0.03 gave fewer peaks within; adding GRF tracking (100, 300) brought the
-# vertical force back (4.7–7.8 % BW) and lost the CoP and the KFM peaks (docs/validation.md).
+# vertical force back (4.7–7.8 % BW) and lost the CoP and the KFM peaks (docs/validation.md). cop_weight 0.1
+# rather than 0.01 with the pelvis loads below (docs/validation.md, "The trial's pelvis residuals as known loads"):
+# on the 12 must-show trials, tracking only, CoP 20.4 → 18.4 mm RMS with the first KFM peak within on 11 again.
 contact_calibration:
   enabled: true
-  cop_weight: 0.01
+  cop_weight: 0.1
+
+# Not in paper 004 (choice; docs/validation.md, "The trial's pelvis residuals as known loads"): the pelvis rows of
+# the trial's own inverse dynamics (3–8 % BW of force RMS on the shared trials) applied as known loads, the same in
+# the design and its simulated baseline, so that the trial itself is a motion the simulation can make. On the 12
+# must-show trials, tracking only, with the two CoP settings: the second KAM peak at the trial's phase of the
+# stance on 8 instead of 3, peaks within (KAM1, KAM2, KFM1, KFM2) 7, 10, 11, 1 → 7, 11, 11, 2, vertical GRF 12.0 →
+# 11.9 % BW, CoP 16.5 → 18.4 mm; the designs' second KAM peak falls further below the simulated baseline's (median
+# reduction 64.7 → 75.2 % over the 15 stances, the first 74.7 → 74.0 %). `--set dynamics.pelvis_loads=none` gives
+# paper 004's residual-free dynamics.
+dynamics:
+  pelvis_loads: trial_residuals
 
 # Paper 004 §2.1/§2.3: t_i = 50 ms before heel strike, t_f = 40 ms after toe-off of the affected leg.
 window:
@@ -85,8 +98,10 @@ goals:
   # (the second KAM peak at the trial's phase of the stance on only 3: docs/validation.md, "Where in the stance the
   # peaks are"), CoP 19 → 18 mm RMS, vertical GRF 13.7 → 14.3 % BW; 300, 600, 3000 and 10000 gave fewer. The designs
   # against their simulated baselines kept their KAM reductions (median 74.7 / 64.7 % against 74.0 / 65.3 %).
+  # 3000 rather than 1000 with the pelvis loads (above): with them 3000 kept the first KFM peak within on 11 of 12
+  # (1000: 10) and the CoP at 18.4 mm (1000: 19.3 mm).
   cop_in_foot_tracking:
-    weight: 1000
+    weight: 3000
   # Paper 004 Eq. 1: w_e·e² for all 19 actuators, w_e = 10; affected knee flexion × f_fe = (100 N·m / peak KFM in
   # N·m)², peak KFM of the experimental trial. Not paper 004's f_add = 100: 300 (evidence: a study of the knee
   # factor 100 / 300 / 1000 on the 12 shared trials, docs/validation.md "The recommended problem"). Against the
