@@ -159,3 +159,30 @@ def test_toe_out_target_gives_the_foot_progression_angle(shared_data, tmp_path, 
         angles[heading] = summary["analysis"]["foot_progression_angle_deg"]["post"]
     assert angles[15] - angles[0] == pytest.approx(15.0, abs=2.0)
     assert abs(angles[0] - summary["analysis"]["foot_progression_angle_deg"]["pre"]) < 3.0  # near the trial's
+
+
+def test_loaded_mask_reads_the_problems_event_threshold(subject4, shared_data):
+    """The goal tracks a foot only where the plate loads it above ``trial.event_threshold_n``: on walking1's GRF
+    samples inside the window, the left foot's mask at 20 N and at 350 N is the raw GRF file's left vertical force
+    (channel 2, read here without the trial loader) above each threshold; the two masks differ."""
+    from types import SimpleNamespace
+
+    from collocate.data import read_storage
+    from collocate.reference import trial_kinematics
+
+    problem, model = subject4
+    trial = load_problem_trial(problem)
+    start, end = window_times(problem, trial)
+    raw = read_storage(shared_data / SUBJECT / "ID" / "walking1_grf.mot")
+    inside = (raw.time >= start) & (raw.time <= end)
+    times, vertical = raw.time[inside], raw.data[inside, raw.index("ground_force_2_vy")]
+    goal = FootPath(1.0, FootOffsets(10.0, 0.0, 0.0))
+    left = list(model.feet).index("left")
+    masks = {}
+    for threshold in (20.0, 350.0):
+        ctx = SimpleNamespace(model=model, trial=trial, body_weight_n=problem.mass_kg * 9.81,
+                              reference=lambda t: trial_kinematics(trial, model, t, problem.filter),
+                              event_threshold_n=threshold)
+        masks[threshold] = goal.reference(ctx, times)[:, FOOT_PATH_VALUES * left + 12] > 0.5
+        np.testing.assert_array_equal(masks[threshold], vertical > threshold)
+    assert masks[350.0].sum() < masks[20.0].sum() - 5

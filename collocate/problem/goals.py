@@ -468,9 +468,10 @@ class FootPath(Goal):
     """weight·Σ_feet ρ·(|p − p*|² + ½‖R − R*‖²_F) (m² + rad²): each foot segment's (``calcn``) origin p and
     orientation R in the ground frame, from the model's forward kinematics, toward the trial's own foot path moved
     by constant offsets (:mod:`collocate.problem.foot_path`), where the trial's foot is loaded (ρ = 1 where its
-    measured vertical force exceeds the event threshold, else 0). ½‖R − R*‖²_F = 2(1 − cos θ) ≈ θ² for a rotation
-    θ between them. The offsets are given (``offsets``) or fitted to another trial (``offsets_from``: its IK, GRF
-    and channel mapping; least squares over the affected stance, the foot loaded through the window's middle)."""
+    measured vertical force exceeds the event threshold, ``trial.event_threshold_n``, else 0).
+    ½‖R − R*‖²_F = 2(1 − cos θ) ≈ θ² for a rotation θ between them. The offsets are given (``offsets``) or fitted
+    to another trial (``offsets_from``: its IK, GRF and channel mapping; least squares over the affected stance, the
+    foot loaded through the window's middle)."""
 
     weight: float = 0.0
     offsets: FootOffsets = FootOffsets()
@@ -521,31 +522,36 @@ class FootPath(Goal):
     def parameters(self, ctx):
         return np.array([self.weight])
 
-    def offsets_for(self, model, trial, body_weight_n: float, times) -> FootOffsets:
+    def offsets_for(self, model, trial, body_weight_n: float, times,
+                    threshold_n: float = DEFAULT_EVENT_THRESHOLD_N) -> FootOffsets:
         """The offsets on ``trial`` over ``times`` (s): given, or fitted to ``offsets_from`` over the stance inside
-        ``times`` of the foot loaded through their middle."""
+        ``times`` of the foot loaded through their middle (stances: vertical force above ``threshold_n``, N)."""
         if self.offsets_from is None:
             return self.offsets
         ik, grf, mapping = self.offsets_from
         other = load_trial(ik, grf, parse_mapping(mapping) if mapping else dict(trial.mapping),
                            mass_kg=body_weight_n / GRAVITY)
-        side = loaded_side(trial, times)
-        return fit_offsets(model, trial, other, side, stance_in(trial, side, times[0], times[-1]))
+        side = loaded_side(trial, times, threshold_n)
+        return fit_offsets(model, trial, other, side, stance_in(trial, side, times[0], times[-1], threshold_n),
+                           threshold_n)
 
-    def target(self, model, trial, body_weight_n: float, times, q, feet=None) -> dict:
+    def target(self, model, trial, body_weight_n: float, times, q, feet=None,
+               threshold_n: float = DEFAULT_EVENT_THRESHOLD_N) -> dict:
         """Per foot (``feet``, default ``model.feet``): (origins (N, 3) m, rotations (N, 3, 3), loaded (N,) bool) of
-        the target path over ``times``: the foot path of the configurations ``q`` (N × n) moved by the offsets."""
+        the target path over ``times``: the foot path of the configurations ``q`` (N × n) moved by the offsets; a
+        foot is loaded where its measured vertical force exceeds ``threshold_n`` (N, ``trial.event_threshold_n``)."""
         times = np.asarray(times, float)
-        offsets = self.offsets_for(model, trial, body_weight_n, times)
-        direction = direction_of(model, times, q, trial, loaded_side(trial, times))
+        offsets = self.offsets_for(model, trial, body_weight_n, times, threshold_n)
+        direction = direction_of(model, times, q, trial, loaded_side(trial, times, threshold_n))
         out = {}
         for side in model.feet if feet is None else feet:
-            loaded = trial.ground_reaction(side, times).force[:, VERTICAL_AXIS] > DEFAULT_EVENT_THRESHOLD_N
+            loaded = trial.ground_reaction(side, times).force[:, VERTICAL_AXIS] > threshold_n
             out[side] = (*shifted_path(*foot_frames(model, q, side), loaded, offsets, side, direction), loaded)
         return out
 
     def reference(self, ctx, times):
-        target = self.target(ctx.model, ctx.trial, ctx.body_weight_n, times, ctx.reference(times)[0])
+        target = self.target(ctx.model, ctx.trial, ctx.body_weight_n, times, ctx.reference(times)[0],
+                             threshold_n=ctx.event_threshold_n)
         return np.hstack([np.hstack([o, r.reshape(len(times), 9), loaded[:, None].astype(float)])
                           for o, r, loaded in target.values()])
 
