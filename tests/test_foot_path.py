@@ -182,7 +182,36 @@ def test_loaded_mask_reads_the_problems_event_threshold(subject4, shared_data):
     for threshold in (20.0, 350.0):
         ctx = SimpleNamespace(model=model, trial=trial, body_weight_n=problem.mass_kg * 9.81,
                               reference=lambda t: trial_kinematics(trial, model, t, problem.filter),
-                              event_threshold_n=threshold)
+                              event_threshold_n=threshold, filter=problem.filter)
         masks[threshold] = goal.reference(ctx, times)[:, FOOT_PATH_VALUES * left + 12] > 0.5
         np.testing.assert_array_equal(masks[threshold], vertical > threshold)
     assert masks[350.0].sum() < masks[20.0].sum() - 5
+
+
+def test_fitted_offsets_read_the_problems_filter(subject4, shared_data):
+    """``offsets_from`` fits both trials' IK filtered as the problem's ``trial.filter`` says (every shipped file:
+    10 Hz), not the filter's default (6 Hz): the goal's target with fitted offsets, in a context with the problem's
+    filter, is the one with the offsets fitted at 10 Hz given explicitly (heading 11.27° on walking1 → walkingTO1,
+    against 11.34° at 6 Hz)."""
+    from types import SimpleNamespace
+
+    from collocate.data import load_trial
+    from collocate.data.processing import FilterSpec
+    from collocate.reference import trial_kinematics
+
+    problem, model = subject4
+    assert problem.filter.cutoff_hz == 10.0
+    trial = load_problem_trial(problem)
+    start, end = window_times(problem, trial)
+    times = np.linspace(start, end, 40)
+    other = [str(shared_data / SUBJECT / "IK" / "walkingTO1_ik.mot"), str(shared_data / SUBJECT / "ID" /
+                                                                          "walkingTO1_grf.mot")]
+    fitted = FootPath(1.0, offsets_from=(*other, None))
+    ctx = SimpleNamespace(model=model, trial=trial, body_weight_n=problem.mass_kg * 9.81, event_threshold_n=20.0,
+                          reference=lambda t: trial_kinematics(trial, model, t, problem.filter), filter=problem.filter)
+    stance = stance_in(trial, "left", start, end)
+    modified = load_trial(*other, dict(trial.mapping), mass_kg=problem.mass_kg)
+    offsets = {hz: fit_offsets(model, trial, modified, "left", stance, spec=FilterSpec(hz, 4)) for hz in (6.0, 10.0)}
+    assert abs(offsets[10.0].heading_deg - offsets[6.0].heading_deg) > 0.03
+    np.testing.assert_allclose(fitted.reference(ctx, times), FootPath(1.0, offsets[10.0]).reference(ctx, times),
+                               atol=1e-12)

@@ -285,7 +285,7 @@ def build(problem: Problem, *, parallel: str = "thread", threads: int = DEFAULT_
     error = lambda field, message: problem_error(problem, field, message)  # noqa: E731
     reference = lambda times: trial_kinematics(trial, model, times, problem.filter)  # noqa: E731
     goal_context = GoalContext(model, reference, problem.mass_kg * GRAVITY, trial, max(kfm_peaks), error,
-                               problem.event_threshold_n)
+                               problem.event_threshold_n, problem.filter)
     bound_context = BoundContext(model, problem.affected_side, stance, kfm_peaks, error)
     for bound in problem.bounds:
         bound.check(bound_context)

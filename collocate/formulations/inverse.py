@@ -600,7 +600,7 @@ def _with_foot_offsets(built: InverseProblem, nominal: dict) -> dict:
         return nominal
     frames, feet, model, trial = built.times.size, built.curves.feet, built.model, built.trial
     offsets = goal.offsets_for(model, trial, built.problem.mass_kg * GRAVITY, built.times,
-                               built.problem.event_threshold_n)
+                               built.problem.event_threshold_n, built.problem.filter)
     q = built.frame_inputs(built.x0)[:, :model.n]
     direction = direction_of(model, built.times, q, trial, built.problem.affected_side)
     positions = nominal["foot_position"].reshape(frames, len(feet), 3).copy()

@@ -26,6 +26,7 @@ import numpy as np
 
 from ..conventions import COP_MIN_LOAD_N, DEFAULT_EVENT_THRESHOLD_N, FOOT_BODY, GRAVITY, VERTICAL_AXIS
 from ..data import load_trial, parse_mapping
+from ..data.processing import FilterSpec
 from .foot_path import FootOffsets, direction_of, fit_offsets, foot_frames, loaded_side, shifted_path, stance_in
 
 
@@ -50,8 +51,9 @@ class GoalContext:
     """What a goal may read when it turns into numbers: the model, the reference motion ``reference(times) ->
     (q, u, a)`` (each len(times) × n), the trial (None for a synthetic reference), the body weight (N), the trial's
     peak external knee flexion moment (N·m, None when not computed), ``error(field, message)`` that makes an
-    error naming the problem file's field, and the problem's event threshold (N of vertical force: a foot is
-    loaded above it, ``trial.event_threshold_n``)."""
+    error naming the problem file's field, the problem's event threshold (N of vertical force: a foot is loaded
+    above it, ``trial.event_threshold_n``) and its IK filter (``trial.filter``, for a goal that reads another
+    trial's kinematics)."""
 
     model: object
     reference: object
@@ -60,6 +62,7 @@ class GoalContext:
     kfm_peak_nm: float | None = None
     error: object = None
     event_threshold_n: float = DEFAULT_EVENT_THRESHOLD_N
+    filter: FilterSpec = FilterSpec()
 
 
 class Goal:
@@ -523,9 +526,10 @@ class FootPath(Goal):
         return np.array([self.weight])
 
     def offsets_for(self, model, trial, body_weight_n: float, times,
-                    threshold_n: float = DEFAULT_EVENT_THRESHOLD_N) -> FootOffsets:
+                    threshold_n: float = DEFAULT_EVENT_THRESHOLD_N, spec: FilterSpec = FilterSpec()) -> FootOffsets:
         """The offsets on ``trial`` over ``times`` (s): given, or fitted to ``offsets_from`` over the stance inside
-        ``times`` of the foot loaded through their middle (stances: vertical force above ``threshold_n``, N)."""
+        ``times`` of the foot loaded through their middle (stances: vertical force above ``threshold_n``, N; both
+        trials' IK filtered by ``spec``, the problem's ``trial.filter``)."""
         if self.offsets_from is None:
             return self.offsets
         ik, grf, mapping = self.offsets_from
@@ -533,15 +537,16 @@ class FootPath(Goal):
                            mass_kg=body_weight_n / GRAVITY)
         side = loaded_side(trial, times, threshold_n)
         return fit_offsets(model, trial, other, side, stance_in(trial, side, times[0], times[-1], threshold_n),
-                           threshold_n)
+                           threshold_n, spec)
 
     def target(self, model, trial, body_weight_n: float, times, q, feet=None,
-               threshold_n: float = DEFAULT_EVENT_THRESHOLD_N) -> dict:
+               threshold_n: float = DEFAULT_EVENT_THRESHOLD_N, spec: FilterSpec = FilterSpec()) -> dict:
         """Per foot (``feet``, default ``model.feet``): (origins (N, 3) m, rotations (N, 3, 3), loaded (N,) bool) of
         the target path over ``times``: the foot path of the configurations ``q`` (N × n) moved by the offsets; a
-        foot is loaded where its measured vertical force exceeds ``threshold_n`` (N, ``trial.event_threshold_n``)."""
+        foot is loaded where its measured vertical force exceeds ``threshold_n`` (N, ``trial.event_threshold_n``);
+        fitted offsets read both trials' IK filtered by ``spec``."""
         times = np.asarray(times, float)
-        offsets = self.offsets_for(model, trial, body_weight_n, times, threshold_n)
+        offsets = self.offsets_for(model, trial, body_weight_n, times, threshold_n, spec)
         direction = direction_of(model, times, q, trial, loaded_side(trial, times, threshold_n))
         out = {}
         for side in model.feet if feet is None else feet:
@@ -551,7 +556,7 @@ class FootPath(Goal):
 
     def reference(self, ctx, times):
         target = self.target(ctx.model, ctx.trial, ctx.body_weight_n, times, ctx.reference(times)[0],
-                             threshold_n=ctx.event_threshold_n)
+                             threshold_n=ctx.event_threshold_n, spec=ctx.filter)
         return np.hstack([np.hstack([o, r.reshape(len(times), 9), loaded[:, None].astype(float)])
                           for o, r, loaded in target.values()])
 
