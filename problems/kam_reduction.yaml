@@ -73,7 +73,9 @@ mesh:
   interval_s: 0.010
 
 # Paper 004 does not name the scheme. Trapezoidal: on the shared trials Hermite–Simpson gives the same outcome
-# (12 / 12 against 11 / 12 with the KFM bound) at 3–4× the solve time (docs/validation.md, docs/benchmarks.md).
+# (12 / 12 against 11 / 12 with the KFM bound) at 3–4× the solve time (docs/validation.md, docs/benchmarks.md);
+# with the pelvis loads, over the 15 stances: 74.2 / 74.6 % median KAM reduction against trapezoidal's 74.0 / 75.2,
+# paper 004's outcome on 15 of 15 with both, median design solve 8.0 s against 1.6 s (SX VM, a 2-worker study).
 transcription: trapezoidal
 
 goals:
