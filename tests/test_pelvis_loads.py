@@ -29,10 +29,10 @@ RECOMMENDED_TRACKING = ["goals.effort.factors={}", "bounds.knee_flexion_moment_m
                         "bounds.knee_flexion_moment_reference=trial", "initial_guess.states=data"]
 
 
-@pytest.fixture(scope="module")
-def rcnl_prescribed(tmp_path_factory, shared_data):
+@pytest.fixture(scope="module", params=["trapezoidal", "hermite-simpson"])
+def rcnl_prescribed(request, tmp_path_factory, shared_data):
     out = tmp_path_factory.mktemp("rcnl_prescribed")
-    solution = solve(load_problem(GUPTA, TRACKING), out, verbose=False)
+    solution = solve(load_problem(GUPTA, TRACKING + [f"transcription={request.param}"]), out, verbose=False)
     return solution, json.loads((out / "summary.json").read_text())
 
 
@@ -47,18 +47,18 @@ def _newton_residual_force(solution, times) -> np.ndarray:
     return np.array([np.interp(times, fine, force[:, i]) for i in range(3)]).T
 
 def test_the_simulation_carries_the_trials_pelvis_residuals(rcnl_prescribed):
-    """At the mesh points MuJoCo's ``mj_inverse`` of the solution, minus its contact forces and actuator torques,
-    leaves on pelvis_tx/ty/tz the force that Newton's law says the *trial* lacks (not zero, as without the
-    option: ``test_solve_real.py::test_independent_mujoco_check_at_mesh_points``); summary.json's consistency check,
-    which takes the prescribed loads out, is then at the constraint tolerance on all six pelvis rows."""
+    """At every collocation point (trapezoidal and Hermite–Simpson) MuJoCo's ``mj_inverse`` of the solution, minus
+    its contact forces and actuator torques, leaves on pelvis_tx/ty/tz the force that Newton's law says the *trial*
+    lacks (not zero, as without the option: ``test_solve_real.py::test_independent_mujoco_check_at_mesh_points``);
+    summary.json's consistency check, which takes the prescribed loads out, is then at the constraint tolerance on
+    all six pelvis rows at the mesh points."""
     solution, summary = rcnl_prescribed
     assert summary["status"] == "success" and summary["pelvis_loads"] == "trial_residuals"
-    mesh = solution.mesh
     model = solution.model
-    raw = residuals(model, solution.q[mesh], solution.u[mesh], solution.a[mesh], solution.e[mesh],
-                    solution.floor_velocity)
+    # every collocation point: the mesh points, and Hermite–Simpson's interval midpoints, each with its own loads
+    raw = residuals(model, solution.q, solution.u, solution.a, solution.e, solution.floor_velocity)
     pelvis = [model.coordinates[model.coordinate_index(c)].dof_index for c in ("pelvis_tx", "pelvis_ty", "pelvis_tz")]
-    newton = _newton_residual_force(solution, solution.times[mesh])
+    newton = _newton_residual_force(solution, solution.times)
     inner = slice(3, -3)
     for axis in range(3):
         expected = newton[inner, axis]
