@@ -378,10 +378,6 @@ def _check_model(problem: Problem, model: Model) -> None:
     if missing:
         raise problem_error(problem, "model", f"the inverse formulation needs the bodies {', '.join(missing)} "
                             "(trunk orientation and foot paths)")
-    if problem.pelvis_loads != "none":
-        raise problem_error(problem, "dynamics.pelvis_loads", f"{problem.pelvis_loads} is for the collocation "
-                            "formulation; the inverse formulation's ground reactions are varied and its pelvis "
-                            "residuals penalized (inverse.weights.pelvis_residual_*): leave it at none")
 
 
 def build(problem: Problem, verbose: bool = True, compile_kernels: bool | str | None = False,
@@ -391,6 +387,10 @@ def build(problem: Problem, verbose: bool = True, compile_kernels: bool | str | 
     faster evaluations). ``threads``: over the frames (default: the cores, at most 4). Options of the collocation
     build that do not apply (parallel, mesh options) are ignored."""
     t0 = time.perf_counter()
+    if problem.pelvis_loads != "none":  # before any loading: a setting of the other formulation
+        raise problem_error(problem, "dynamics.pelvis_loads", f"{problem.pelvis_loads} is for the collocation "
+                            "formulation; the inverse formulation's ground reactions are varied and its pelvis "
+                            "residuals penalized (inverse.weights.pelvis_residual_*): leave it at none")
     model = load_problem_model(problem)
     trial = load_problem_trial(problem)
     problem = resolve(problem, model)
@@ -600,7 +600,7 @@ def _with_foot_offsets(built: InverseProblem, nominal: dict) -> dict:
         return nominal
     frames, feet, model, trial = built.times.size, built.curves.feet, built.model, built.trial
     offsets = goal.offsets_for(model, trial, built.problem.mass_kg * GRAVITY, built.times,
-                               built.problem.event_threshold_n, built.problem.filter)
+                               threshold_n=built.problem.event_threshold_n, spec=built.problem.filter)
     q = built.frame_inputs(built.x0)[:, :model.n]
     direction = direction_of(model, built.times, q, trial, built.problem.affected_side)
     positions = nominal["foot_position"].reshape(frames, len(feet), 3).copy()

@@ -525,11 +525,11 @@ class FootPath(Goal):
     def parameters(self, ctx):
         return np.array([self.weight])
 
-    def offsets_for(self, model, trial, body_weight_n: float, times,
-                    threshold_n: float = DEFAULT_EVENT_THRESHOLD_N, spec: FilterSpec = FilterSpec()) -> FootOffsets:
+    def offsets_for(self, model, trial, body_weight_n: float, times, *, threshold_n: float,
+                    spec: FilterSpec) -> FootOffsets:
         """The offsets on ``trial`` over ``times`` (s): given, or fitted to ``offsets_from`` over the stance inside
-        ``times`` of the foot loaded through their middle (stances: vertical force above ``threshold_n``, N; both
-        trials' IK filtered by ``spec``, the problem's ``trial.filter``)."""
+        ``times`` of the foot loaded through their middle (stances: vertical force above ``threshold_n``, N, the
+        problem's ``trial.event_threshold_n``; both trials' IK filtered by ``spec``, its ``trial.filter``)."""
         if self.offsets_from is None:
             return self.offsets
         ik, grf, mapping = self.offsets_from
@@ -539,24 +539,22 @@ class FootPath(Goal):
         return fit_offsets(model, trial, other, side, stance_in(trial, side, times[0], times[-1], threshold_n),
                            threshold_n, spec)
 
-    def target(self, model, trial, body_weight_n: float, times, q, feet=None,
-               threshold_n: float = DEFAULT_EVENT_THRESHOLD_N, spec: FilterSpec = FilterSpec()) -> dict:
-        """Per foot (``feet``, default ``model.feet``): (origins (N, 3) m, rotations (N, 3, 3), loaded (N,) bool) of
-        the target path over ``times``: the foot path of the configurations ``q`` (N × n) moved by the offsets; a
-        foot is loaded where its measured vertical force exceeds ``threshold_n`` (N, ``trial.event_threshold_n``);
-        fitted offsets read both trials' IK filtered by ``spec``."""
-        times = np.asarray(times, float)
-        offsets = self.offsets_for(model, trial, body_weight_n, times, threshold_n, spec)
-        direction = direction_of(model, times, q, trial, loaded_side(trial, times, threshold_n))
+    def target(self, ctx: GoalContext, times, q) -> dict:
+        """Per foot of the model: (origins (N, 3) m, rotations (N, 3, 3), loaded (N,) bool) of the target path over
+        ``times``: the foot path of the configurations ``q`` (N × n) moved by the offsets; a foot is loaded where
+        its measured vertical force exceeds ``ctx.event_threshold_n`` (N)."""
+        model, trial, times = ctx.model, ctx.trial, np.asarray(times, float)
+        threshold = ctx.event_threshold_n
+        offsets = self.offsets_for(model, trial, ctx.body_weight_n, times, threshold_n=threshold, spec=ctx.filter)
+        direction = direction_of(model, times, q, trial, loaded_side(trial, times, threshold))
         out = {}
-        for side in model.feet if feet is None else feet:
-            loaded = trial.ground_reaction(side, times).force[:, VERTICAL_AXIS] > threshold_n
+        for side in model.feet:
+            loaded = trial.ground_reaction(side, times).force[:, VERTICAL_AXIS] > threshold
             out[side] = (*shifted_path(*foot_frames(model, q, side), loaded, offsets, side, direction), loaded)
         return out
 
     def reference(self, ctx, times):
-        target = self.target(ctx.model, ctx.trial, ctx.body_weight_n, times, ctx.reference(times)[0],
-                             threshold_n=ctx.event_threshold_n, spec=ctx.filter)
+        target = self.target(ctx, times, ctx.reference(times)[0])
         return np.hstack([np.hstack([o, r.reshape(len(times), 9), loaded[:, None].astype(float)])
                           for o, r, loaded in target.values()])
 
