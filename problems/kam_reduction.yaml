@@ -74,8 +74,9 @@ mesh:
 
 # Paper 004 does not name the scheme. Trapezoidal: on the shared trials Hermite–Simpson gives the same outcome
 # (12 / 12 against 11 / 12 with the KFM bound) at 3–4× the solve time (docs/validation.md, docs/benchmarks.md);
-# with the pelvis loads, over the 15 stances: 74.2 / 74.6 % median KAM reduction against trapezoidal's 74.0 / 75.2,
-# paper 004's outcome on 15 of 15 with both, median design solve 8.0 s against 1.6 s (SX VM, a 2-worker study).
+# with this file's goals, over the 15 stances: 59.9 / 60.9 % median KAM reduction against trapezoidal's 60.5 / 62.3,
+# paper 004's outcome on 15 of 15 with both, median design solve 6.0 s against 3.1 s (SX VM, a 2-worker study); the
+# tracking-only figures are the same (vertical GRF 5.8 % BW, peaks within 11, 11, 11, 10 against 11, 12, 11, 10).
 transcription: trapezoidal
 
 goals:
@@ -104,6 +105,26 @@ goals:
   # (1000: 10) and the CoP at 18.4 mm (1000: 19.3 mm).
   cop_in_foot_tracking:
     weight: 3000
+  # Not in paper 004 (paper 002's "change of control torques from nominal"; docs/validation.md, "The trial's joint
+  # torques as a goal"): each actuator's excitation toward the trial's own inverse-dynamics torque / optimal force,
+  # all but the knee adduction a design lowers and the knee rotation (both added by add_knee_dofs). Where both feet
+  # are on the ground the split of the body's weight between them is statically indeterminate; without this goal the
+  # effort goal decided it. On the 12 must-show trials, tracking only: knee-moment peaks within 15 % / 3 N·m of the
+  # trial's (KAM1, KAM2, KFM1, KFM2) 7, 11, 11, 2 → 11, 12, 12, 11 of 12, vertical GRF 11.9 → 7.9 % BW, CoP 18.4 →
+  # 19.1 mm; 3000 gave 6.5 % BW with the same peaks, but the designs' median KAM reduction against their simulated
+  # baselines fell from 61.7 / 62.1 % (1000) to 56.2 / 56.5 % (it was 74.0 / 75.2 % without the goal: the design now
+  # has to change the joint torques it tracks to move the KAM).
+  torque_tracking:
+    weight: 1000
+    exclude: ["knee_adduction_*", "knee_rotation_*"]
+  # Not in paper 004 (docs/validation.md, same section): each foot's measured force where the plates load both feet
+  # (the weight transfers), weight 300 per (force / body weight)². With the torques above, tracking only on the 12:
+  # vertical GRF 7.9 → 5.8 % BW, CoP 19.1 → 18.8 mm, peaks within 11, 12, 12, 11 → 11, 12, 11, 10; the designs'
+  # median KAM reduction against their simulated baselines 60.5 / 62.3 %. It holds the design's forces to the
+  # measured ones in double support only (about a fifth of the stance), the same in the design and its baseline.
+  grf_tracking:
+    weight: 300
+    phase: double_support
   # Paper 004 Eq. 1: w_e·e² for all 19 actuators, w_e = 10; affected knee flexion × f_fe = (100 N·m / peak KFM in
   # N·m)², peak KFM of the experimental trial. Not paper 004's f_add = 100: 300 (evidence: a study of the knee
   # factor 100 / 300 / 1000 on the 12 shared trials, docs/validation.md "The recommended problem"). Against the

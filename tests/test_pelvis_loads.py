@@ -89,9 +89,9 @@ def test_recommended_simulated_baseline_has_the_trials_push_off_kam_peak(pelvis_
                                                                          shared_data):
     """problems/kam_reduction.yaml tracking only on RCNL right stance 0 (its simulated baseline): with the trial's
     pelvis residuals as known loads (the file's setting) the second KAM peak is the trial's push-off peak, within
-    10 % of the stance of the trial's 75 % (measured 78 %; its value 32.9 against the trial's 27.0 N·m);
-    residual-free (``none``) the simulated KAM has no push-off hump and its "second peak" is the value at
-    mid-stance (54 %)."""
+    10 % of the stance of the trial's 75 % (measured 73 %; its value 23.9 against the trial's 27.0 N·m; 78 % and
+    32.9 N·m before the file tracked the trial's joint torques); residual-free (``none``) the simulated KAM has no
+    push-off hump and its "second peak" is the value at mid-stance (52 %; 54 % before)."""
     problem = load_problem(RECOMMENDED, RECOMMENDED_TRACKING + [f"dynamics.pelvis_loads={pelvis_loads}"])
     solve(problem, tmp_path, verbose=False)
     summary = json.loads((tmp_path / "summary.json").read_text())

@@ -27,6 +27,7 @@ import numpy as np
 from ..conventions import COP_MIN_LOAD_N, DEFAULT_EVENT_THRESHOLD_N, FOOT_BODY, GRAVITY, VERTICAL_AXIS
 from ..data import load_trial, parse_mapping
 from ..data.processing import FilterSpec
+from ..reference import trial_inverse_dynamics
 from .foot_path import FootOffsets, direction_of, fit_offsets, foot_frames, loaded_side, shifted_path, stance_in
 
 
@@ -460,6 +461,81 @@ class Effort(Goal):
         return f"effort (weight {self.weight:g}{'; ' + factors if factors else ''})"
 
 
+@dataclass(frozen=True)
+class TorqueTracking(Goal):
+    """``weight·Σ_a (e_a − e_a,trial)²`` over the tracked actuators a (excitations, dimensionless): each actuator's
+    excitation toward the trial's own, e_trial = the trial's inverse-dynamics generalized force at the actuator's
+    coordinate (its filtered IK with its measured ground reactions, N·m or N) / the actuator's optimal force. Paper
+    002's "change of control torques from nominal" (hip, knee flexion and ankle torques) as a collocation goal:
+    where the feet share the load (double support) the split of the body's weight between them is statically
+    indeterminate, and without it the effort goal decides the split. ``actuators`` minus ``exclude`` (patterns) are
+    tracked. Not part of paper 004 (default off)."""
+
+    weight: float = 0.0
+    actuators: tuple[str, ...] = ("*",)
+    exclude: tuple[str, ...] = ()
+
+    key: ClassVar[str] = "torque_tracking"
+    needs: ClassVar[tuple[str, ...]] = ("e", "trial")
+    schema: ClassVar[dict] = {
+        "type": "object", "additionalProperties": False, "default": {},
+        "description": "weight·Σ_a (e_a − e_a,trial)²: track the trial's inverse-dynamics torques (/ optimal force) "
+                       "with the actuators' excitations; not part of paper 004 (default off)",
+        "properties": {
+            "weight": {"type": "number", "minimum": 0, "default": 0.0,
+                       "description": "weight per excitation² (torque error / optimal force, squared); 0 = off"},
+            "actuators": {"type": "array", "minItems": 1, "default": ["*"],
+                          "description": "the tracked actuators: names or glob patterns; {affected} and "
+                                         "{unaffected} become the OpenSim side suffix r or l (default: all)",
+                          "items": {"type": "string", "minLength": 1}},
+            "exclude": {"type": "array", "default": [],
+                        "description": "actuators left out of the tracked ones (names or patterns, as actuators): "
+                                       "e.g. the knee adduction a design lowers",
+                        "items": {"type": "string", "minLength": 1}}}}
+
+    @classmethod
+    def parameter_count(cls, model):
+        return len(model.actuators)
+
+    @classmethod
+    def reference_count(cls, model):
+        return len(model.actuators)
+
+    @classmethod
+    def integrand(cls, model, point, ref, par):
+        return ca.dot(par, (point.e - ref) ** 2)
+
+    def parameters(self, ctx):
+        return np.array([self.weight if a.name in self.actuators else 0.0 for a in ctx.model.actuators])
+
+    def reference(self, ctx, times):
+        model = ctx.model
+        tau = trial_inverse_dynamics(model, ctx.trial, times, ctx.filter)
+        columns = [model.coordinate_index(a.coordinate) for a in model.actuators]
+        return tau[:, columns] / np.array([a.optimal_force for a in model.actuators])
+
+    @classmethod
+    def from_spec(cls, spec, build):
+        if not spec["weight"]:
+            return None
+        patterns = {key: tuple(build.placeholders(f"goals.torque_tracking.{key}[{i}]", a)
+                               for i, a in enumerate(spec[key])) for key in ("actuators", "exclude")}
+        return cls(float(spec["weight"]), **patterns)
+
+    def resolve(self, coordinates, actuators):
+        left_out = set(actuators.expand_all(self.exclude, "goals.torque_tracking.exclude"))
+        tracked = tuple(a for a in actuators.expand_all(self.actuators, "goals.torque_tracking.actuators")
+                        if a not in left_out)
+        if not tracked:
+            raise actuators.error("goals.torque_tracking.exclude", "it leaves no actuator to track")
+        return replace(self, actuators=tracked, exclude=())
+
+    def describe(self):
+        tracked = ", ".join(self.actuators) if len(self.actuators) <= 4 else f"{len(self.actuators)} actuators"
+        left_out = f", not {', '.join(self.exclude)}" if self.exclude else ""
+        return f"torque_tracking (weight {self.weight:g}; {tracked}{left_out})"
+
+
 # ---- foot path ----------------------------------------------------------------------------------------------
 #: the foot path's constant offsets as goals.foot_path keys (deg, m, m)
 FOOT_PATH_OFFSET_KEYS = ("heading_deg", "mediolateral_m", "anteroposterior_m")
@@ -584,7 +660,7 @@ class FootPath(Goal):
 
 #: every goal, in the order their integrands are summed (the YAML schema's ``goals`` section lists them)
 GOALS: tuple[type[Goal], ...] = (CoordinateTracking, GrfTracking, CopTracking, CopInFootTracking, Effort,
-                                 FootPath)
+                                 TorqueTracking, FootPath)
 
 
 def goals_schema() -> dict:
@@ -611,4 +687,5 @@ def split(vector, sizes):
 
 
 __all__ = ["Point", "GoalContext", "Goal", "TrackingGroup", "CoordinateTracking", "GrfTracking", "CopTracking",
-           "CopInFootTracking", "Effort", "FootPath", "GOALS", "goals_schema", "goals_from_spec", "COP_MIN_LOAD_N"]
+           "CopInFootTracking", "Effort", "TorqueTracking", "FootPath", "GOALS", "goals_schema", "goals_from_spec",
+           "COP_MIN_LOAD_N"]
