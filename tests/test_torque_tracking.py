@@ -10,7 +10,7 @@ import warnings
 import numpy as np
 import pytest
 
-from collocate.api import solve
+from collocate.api import build, solve
 from collocate.data import DataWarning, Table, load_trial, read_storage
 from collocate.data.processing import FilterSpec
 from collocate.errors import ProblemError
@@ -119,3 +119,10 @@ def test_recommended_simulated_baseline_shares_the_weight_between_the_feet_as_th
     rms = {name: _vertical_grf_rms_pct_bw(solution, folder)["left"]
            for name, (solution, _, folder) in opencap_tracking.items()}
     assert rms["shipped"] < 7.5 and rms["without"] > 10.0, rms
+
+
+def test_refused_by_the_inverse_formulation():
+    """The inverse formulation has its own control-torque term; the collocation goal is an error there, not ignored."""
+    with pytest.raises(ProblemError, match=r"goals\.torque_tracking[\s\S]*inverse\.weights\.control_torques"):
+        build(load_problem(ROOT / "problems" / "fregly2007_set1.yaml", ["goals.torque_tracking.weight=10"]),
+              verbose=False)

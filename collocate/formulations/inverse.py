@@ -39,7 +39,7 @@ from ..model.model import Model
 from ..problem.description import Problem, problem_hash
 from ..problem.file import load_problem_model, load_problem_trial, problem_error, resolve
 from ..problem.foot_path import direction_of, shifted_path
-from ..problem.goals import FootPath
+from ..problem.goals import FootPath, TorqueTracking
 from ..problem.inverse import WEIGHT_KEYS
 from ..reference import trial_kinematics, trial_knee_moments, trial_reactions
 from .collocation import walking_surface_velocity
@@ -391,6 +391,9 @@ def build(problem: Problem, verbose: bool = True, compile_kernels: bool | str | 
         raise problem_error(problem, "dynamics.pelvis_loads", f"{problem.pelvis_loads} is for the collocation "
                             "formulation; the inverse formulation's ground reactions are varied and its pelvis "
                             "residuals penalized (inverse.weights.pelvis_residual_*): leave it at none")
+    if any(isinstance(g, TorqueTracking) for g in problem.goals):
+        raise problem_error(problem, "goals.torque_tracking", "a goal of the collocation formulation; the inverse "
+                            "formulation tracks the nominal torques with inverse.weights.control_torques")
     model = load_problem_model(problem)
     trial = load_problem_trial(problem)
     problem = resolve(problem, model)
