@@ -80,6 +80,14 @@ def trial_inverse_dynamics(model: Model, trial, times, spec: FilterSpec = Filter
     return model.inverse_dynamics(q, qd, qdd, measured_wrenches(trial, times))
 
 
+def trial_excitations(model: Model, trial, times, spec: FilterSpec = FilterSpec()) -> np.ndarray:
+    """Each actuator's share of the trial's own inverse dynamics (len(times) × actuators, dimensionless): the
+    generalized force at its coordinate (:func:`trial_inverse_dynamics`, N·m or N) / its optimal force."""
+    tau = trial_inverse_dynamics(model, trial, times, spec)
+    columns = [model.coordinate_index(a.coordinate) for a in model.actuators]
+    return tau[:, columns] / np.array([a.optimal_force for a in model.actuators])
+
+
 def trial_pelvis_loads(model: Model, trial, times, spec: FilterSpec = FilterSpec()) -> np.ndarray:
     """The trial's pelvis residual loads (len(times) × n; N on pelvis_tx/ty/tz along the ground axes, N·m on the
     pelvis rotations, 0 on every other coordinate): the pelvis rows of :func:`trial_inverse_dynamics`, the loads the

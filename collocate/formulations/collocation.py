@@ -39,8 +39,8 @@ from ..problem.file import (check_against_trial, load_problem_model, load_proble
                             transient_warnings)
 from .profile import build_profile, format_profile
 from ..reference import (kinematic_knee_moments, measured_foot_cops, measured_foot_forces, mid_single_support,
-                         trial_inverse_dynamics, trial_kinematics, trial_knee_moments, trial_motion,
-                         trial_pelvis_loads)
+                         trial_excitations, trial_inverse_dynamics, trial_kinematics, trial_knee_moments,
+                         trial_motion, trial_pelvis_loads)
 from .schemes import HERMITE_SIMPSON, TRAPEZOIDAL, HermiteSimpson, midpoint_states, scheme
 from .solution import Solution, check_output_folder, load_points, write_outputs
 from .transcription import Transcription, TrackingOCP, transcribe
@@ -404,13 +404,11 @@ def walking_surface_velocity(problem: Problem, model: Model, trial, times) -> np
 def _guess_excitation(problem: Problem, model: Model, trial):
     """guess(times) -> excitations (len × na): ID torque / optimal force (or zero), chosen actuators zero."""
     index = {a.name: j for j, a in enumerate(model.actuators)}
-    force = np.array([a.optimal_force for a in model.actuators])
-    coord_of = [model.coordinate_index(a.coordinate) for a in model.actuators]
 
     def guess(times):
         if problem.initial_excitations == "zero":
-            return np.zeros((len(times), len(force)))
-        e = trial_inverse_dynamics(model, trial, times, problem.filter)[:, coord_of] / force
+            return np.zeros((len(times), len(model.actuators)))
+        e = trial_excitations(model, trial, times, problem.filter)
         for name in problem.zero_initial_excitations:
             e[:, index[name]] = 0.0
         return e

@@ -27,7 +27,7 @@ import numpy as np
 from ..conventions import COP_MIN_LOAD_N, DEFAULT_EVENT_THRESHOLD_N, FOOT_BODY, GRAVITY, VERTICAL_AXIS
 from ..data import load_trial, parse_mapping
 from ..data.processing import FilterSpec
-from ..reference import trial_inverse_dynamics
+from ..reference import trial_excitations
 from .foot_path import FootOffsets, direction_of, fit_offsets, foot_frames, loaded_side, shifted_path, stance_in
 
 
@@ -509,10 +509,7 @@ class TorqueTracking(Goal):
         return np.array([self.weight if a.name in self.actuators else 0.0 for a in ctx.model.actuators])
 
     def reference(self, ctx, times):
-        model = ctx.model
-        tau = trial_inverse_dynamics(model, ctx.trial, times, ctx.filter)
-        columns = [model.coordinate_index(a.coordinate) for a in model.actuators]
-        return tau[:, columns] / np.array([a.optimal_force for a in model.actuators])
+        return trial_excitations(ctx.model, ctx.trial, times, ctx.filter)
 
     @classmethod
     def from_spec(cls, spec, build):
