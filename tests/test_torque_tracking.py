@@ -24,7 +24,6 @@ from .test_baseline import CASES, GRAVITY, _like_opensim_model, rms_by_coordinat
 from .test_solve_real import _vertical_grf_rms_pct_bw
 
 KAM_REDUCTION = ROOT / "problems" / "kam_reduction.yaml"
-PAPER_002_ACTUATORS = ["hip_*", "knee_angle_*", "ankle_angle_*", "subtalar_angle_*"]  # method.md §4
 
 
 def test_reference_is_opensims_inverse_dynamics(shared_data, tmp_path):
