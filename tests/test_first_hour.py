@@ -103,6 +103,16 @@ def _solve_cli(capsys, out, *extra):
     return code, capsys.readouterr()
 
 
+def test_4_each_warning_is_printed_once(shared_data, tmp_path, capsys):
+    """Without --quiet the build's description prints its warnings (before the solve); the result then adds only
+    the solve's own, so that every warning of summary.json is on the terminal exactly once."""
+    out = tmp_path / "run"
+    _, printed = _solve_cli(capsys, out)
+    warned = [line for line in printed.out.splitlines() if line.startswith("warning: ")]
+    summary = json.loads((out / "summary.json").read_text())
+    assert sorted(warned) == sorted(f"warning: {w}" for w in summary["warnings"]) and summary["warnings"]
+
+
 def test_4_5_quiet_run_prints_the_result_line_and_refuses_to_overwrite(shared_data, tmp_path, capsys):
     out = tmp_path / "run"
     code, printed = _solve_cli(capsys, out, "--quiet")

@@ -47,8 +47,10 @@ def run(args) -> int:
     solution = built.solve(out, verbose=False, ipopt_output=args.verbose, progress=None if not args.quiet else False,
                            overwrite=args.overwrite, profile=args.profile,
                            simulated_baseline=not args.no_simulated_baseline)
+    shown = set() if args.quiet else set(built.warnings)  # the build's description printed these already
     for warning in solution.warnings:
-        print(f"warning: {warning}")
+        if warning not in shown:
+            print(f"warning: {warning}")
     print(solution.headline())
     print(f"outputs in {out}")
     return 0 if solution.success else 1
