@@ -44,10 +44,10 @@ def run(args) -> int:
     threads = args.threads or DEFAULT_THREADS
     built = build(problem, parallel="thread" if threads > 1 else "serial", threads=threads,
                   compile_kernels=args.kernels, verbose=not args.quiet)
+    shown = set() if args.quiet else set(built.warnings)  # the build's description printed these already
     solution = built.solve(out, verbose=False, ipopt_output=args.verbose, progress=None if not args.quiet else False,
                            overwrite=args.overwrite, profile=args.profile,
                            simulated_baseline=not args.no_simulated_baseline)
-    shown = set() if args.quiet else set(built.warnings)  # the build's description printed these already
     for warning in solution.warnings:
         if warning not in shown:
             print(f"warning: {warning}")
