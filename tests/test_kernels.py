@@ -2,9 +2,14 @@
 
 from __future__ import annotations
 
+import importlib.util
+import shutil
+
 import casadi as ca
 import numpy as np
+import pytest
 
+from collocate.errors import CollocateError
 from collocate.model import kernels
 
 
@@ -50,3 +55,49 @@ def test_lazy_kernel_is_built_only_on_a_cache_miss(tmp_path, monkeypatch):
     np.testing.assert_allclose(np.array(first(x, p)[1]), np.array(_small_function()(x, p)[1]), rtol=1e-12)
     kernels.compiled_lazily("small_kernel", "source B", make)
     assert len(made) == 2 and len(list((tmp_path / "kernels").glob("small_kernel_*.so"))) == 2
+
+
+def _no_system_compiler(monkeypatch, tmp_path):
+    """A PATH without any C compiler and no ``$CC``."""
+    empty = tmp_path / "empty_bin"
+    empty.mkdir()
+    monkeypatch.setenv("PATH", str(empty))
+    monkeypatch.delenv("CC", raising=False)
+
+
+def test_zig_compiles_where_no_system_compiler_is_found(tmp_path, monkeypatch):
+    """Without gcc, cc or clang on the PATH, the ziglang package's C compiler builds the kernel, and it equals
+    CasADi's own evaluation."""
+    pytest.importorskip("ziglang", reason="the compiler extra (ziglang) is not installed")
+    monkeypatch.setenv("COLLOCATE_CACHE", str(tmp_path / "cache"))
+    _no_system_compiler(monkeypatch, tmp_path)
+    assert kernels.compiler_command() == list(kernels.ZIG_CC)
+    fn = _small_function()
+    fast = kernels.compiled(fn)
+    x, p = np.array([0.3, -1.2, 0.7, 2.0]), np.array([0.5, -1.0])
+    for ours, ref in zip(fast(x, p), fn(x, p)):
+        np.testing.assert_allclose(np.array(ours), np.array(ref), rtol=1e-12, atol=1e-14)
+
+
+def test_missing_compilers_give_a_clear_error(tmp_path, monkeypatch):
+    """A ``$CC`` that is not on the PATH, or no compiler at all, is an error that says what to do; nothing is
+    built."""
+    monkeypatch.setenv("COLLOCATE_CACHE", str(tmp_path / "cache"))
+    monkeypatch.setenv("CC", "no-such-cc -O2")
+    assert not kernels.compiler_available()
+    with pytest.raises(CollocateError, match=r"C compiler 'no-such-cc -O2' \(CC\) not found on the PATH"):
+        kernels.compiled(_small_function())
+    _no_system_compiler(monkeypatch, tmp_path)
+    real_find_spec = importlib.util.find_spec
+    monkeypatch.setattr(importlib.util, "find_spec", lambda name, *a: None if name == "ziglang"
+                        else real_find_spec(name, *a))
+    assert kernels.compiler_command() is None
+    with pytest.raises(CollocateError, match=r"no C compiler found \(gcc, cc, clang on the PATH, or the ziglang "
+                                             r"package: pip install 'collocate\[compiler\]'\)"):
+        kernels.compiled(_small_function())
+    assert not list((tmp_path / "cache").glob("**/*.so"))
+
+
+def test_cc_with_arguments_is_split_like_a_shell(monkeypatch):
+    monkeypatch.setenv("CC", "gcc -march=x86-64")
+    assert kernels.compiler_command() == (["gcc", "-march=x86-64"] if shutil.which("gcc") else None)

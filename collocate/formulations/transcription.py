@@ -179,7 +179,9 @@ class Transcription:
         return (f"{s['scheme']} transcription: {s['intervals']} intervals, {s['points']} collocation points, "
                 f"{s['variables']:,} variables, {s['constraints']:,} equality constraints, "
                 f"{s.get('jacobian_nonzeros', 0):,} Jacobian and {s.get('hessian_nonzeros', 0):,} Hessian nonzeros; "
-                f"per-point kernels {KERNEL_DESCRIPTIONS[self.kernels]}")
+                f"per-point kernels {KERNEL_DESCRIPTIONS[self.kernels]}"
+                + ("" if self.kernels == "compiled" or compiler_available() else
+                   " (no C compiler found to compile them: pip install 'collocate[compiler]')"))
 
 
 def _row_scales(model: Model, mass_kg: float) -> np.ndarray:
