@@ -101,3 +101,14 @@ def test_missing_compilers_give_a_clear_error(tmp_path, monkeypatch):
 def test_cc_with_arguments_is_split_like_a_shell(monkeypatch):
     monkeypatch.setenv("CC", "gcc -march=x86-64")
     assert kernels.compiler_command() == (["gcc", "-march=x86-64"] if shutil.which("gcc") else None)
+
+
+def test_cc_may_be_a_path_with_spaces(tmp_path, monkeypatch):
+    """A ``$CC`` that names one executable is taken whole (a Windows path such as ``C:\\Program Files\\...``)."""
+    folder = tmp_path / "Program Files"
+    folder.mkdir()
+    compiler = folder / "my cc"
+    compiler.write_text("#!/bin/sh\n")
+    compiler.chmod(0o755)
+    monkeypatch.setenv("CC", str(compiler))
+    assert kernels.compiler_command() == [str(compiler)]

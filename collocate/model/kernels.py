@@ -68,11 +68,13 @@ def library_path(name: str, key_source: str, flags=DEFAULT_FLAGS) -> Path:
 
 
 def compiler_command(compiler: str | None = None) -> list[str] | None:
-    """The command line that runs the C compiler: ``compiler`` or ``$CC`` (split as a shell would) when given,
-    else the first of :data:`SYSTEM_COMPILERS` on the PATH, else :data:`ZIG_CC` when the ``ziglang`` package is
-    installed; None when there is none (or the compiler asked for is not on the PATH)."""
+    """The command line that runs the C compiler: ``compiler`` or ``$CC`` when given (an executable, or a command
+    split as a shell would), else the first of :data:`SYSTEM_COMPILERS` on the PATH, else :data:`ZIG_CC` when the
+    ``ziglang`` package is installed; None when there is none (or the compiler asked for is not on the PATH)."""
     asked = compiler or os.environ.get("CC")
     if asked:
+        if shutil.which(asked):  # one executable, even a path with spaces or backslashes
+            return [asked]
         command = shlex.split(asked)
         return command if command and shutil.which(command[0]) else None
     found = next((name for name in SYSTEM_COMPILERS if shutil.which(name)), None)
