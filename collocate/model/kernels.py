@@ -71,7 +71,7 @@ def compiler_command(compiler: str | None = None) -> list[str] | None:
     """The command line that runs the C compiler: ``compiler`` or ``$CC`` when given (an executable, or a command
     split as a shell would), else the first of :data:`SYSTEM_COMPILERS` on the PATH, else :data:`ZIG_CC` when the
     ``ziglang`` package is installed; None when there is none (or the compiler asked for is not on the PATH)."""
-    asked = compiler or os.environ.get("CC")
+    asked = _asked_compiler(compiler)
     if asked:
         if shutil.which(asked):  # one executable, even a path with spaces or backslashes
             return [asked]
@@ -81,6 +81,11 @@ def compiler_command(compiler: str | None = None) -> list[str] | None:
     if found:
         return [found]
     return list(ZIG_CC) if importlib.util.find_spec("ziglang") else None
+
+
+def _asked_compiler(compiler: str | None) -> str | None:
+    """The compiler asked for: ``compiler``, else ``$CC``; None when neither is set."""
+    return compiler or os.environ.get("CC")
 
 
 def compiler_available(compiler: str | None = None) -> bool:
@@ -137,7 +142,7 @@ def lower_priority() -> None:
 def _build(fn: ca.Function, library: Path, flags, compiler: str | None) -> None:
     command = compiler_command(compiler)
     if command is None:
-        asked = compiler or os.environ.get("CC")
+        asked = _asked_compiler(compiler)
         what = (f"C compiler '{asked}' (CC) not found on the PATH" if asked else
                 f"no C compiler found ({', '.join(SYSTEM_COMPILERS)} on the PATH, or the ziglang package: "
                 "pip install 'collocate[compiler]')")
