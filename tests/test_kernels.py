@@ -3,7 +3,9 @@
 from __future__ import annotations
 
 import importlib.util
+import re
 import shutil
+import subprocess
 
 import casadi as ca
 import numpy as np
@@ -35,6 +37,9 @@ def test_compiled_kernel_matches_and_is_cached(tmp_path, monkeypatch):
     kernels.compiled(fn)  # second request: loaded from the cache, not rebuilt
     assert libraries[0].stat().st_mtime_ns == stamp
     assert kernels.kernel_key(fn) != kernels.kernel_key(fn, ("-O0", "-fPIC", "-shared"))
+    key = kernels.kernel_key(fn)  # a cache folder shared with a machine of another architecture: not its library
+    monkeypatch.setattr(kernels.platform, "machine", lambda: "riscv64")
+    assert kernels.kernel_key(fn) != key
 
 
 def test_lazy_kernel_is_built_only_on_a_cache_miss(tmp_path, monkeypatch):
@@ -77,6 +82,25 @@ def test_zig_compiles_where_no_system_compiler_is_found(tmp_path, monkeypatch):
     x, p = np.array([0.3, -1.2, 0.7, 2.0]), np.array([0.5, -1.0])
     for ours, ref in zip(fast(x, p), fn(x, p)):
         np.testing.assert_allclose(np.array(ours), np.array(ref), rtol=1e-12, atol=1e-14)
+
+
+def test_zig_builds_portable_libraries_and_leaves_no_copies(tmp_path, monkeypatch):
+    """A zig-built kernel has no debug information, no instructions beyond the architecture's baseline (zig's
+    default is this machine's CPU: AVX where it has it, which an older node sharing the cache would not run), and
+    zig's own cache keeps no copy of its object file."""
+    pytest.importorskip("ziglang", reason="the compiler extra (ziglang) is not installed")
+    objdump = shutil.which("objdump")  # looked up before the PATH loses the system's tools
+    monkeypatch.setenv("COLLOCATE_CACHE", str(tmp_path / "cache"))
+    monkeypatch.setenv("ZIG_GLOBAL_CACHE_DIR", str(tmp_path / "zig_cache"))
+    _no_system_compiler(monkeypatch, tmp_path)
+    kernels.compiled(_small_function())
+    (library,) = (tmp_path / "cache" / "kernels").glob("small_kernel_*.so")
+    assert b".debug_info" not in library.read_bytes()
+    assert not list((tmp_path / "zig_cache").glob("**/small_kernel*"))
+    if objdump:
+        code = subprocess.run([objdump, "-d", str(library)], capture_output=True, text=True, check=True).stdout
+        assert re.search(r"\s(add|mul)sd\s", code)  # the kernel's scalar arithmetic is there, SSE2-encoded
+        assert not re.search(r"\sv(add|sub|mul|div|fmadd\w*)[sp]d\s", code)
 
 
 def test_missing_compilers_give_a_clear_error(tmp_path, monkeypatch):

@@ -3,13 +3,15 @@
 The per-point Jacobian and Hessian kernels dominate a solve on CasADi's SX virtual machine (about 70 % of a
 trapezoidal one); compiled they run 4–8× faster. The shared library is cached under a key that hashes what the
 function is derived from (:func:`compiled_lazily`; the transcription keys on a model *family*'s kernel, whose
-member-specific numbers are a parameter: :mod:`collocate.model.family`) with the CasADi version and the compiler
-flags, so a compile is paid once per model family and goal set. :func:`build_in_background` starts such a
+member-specific numbers are a parameter: :mod:`collocate.model.family`) with the CasADi version, the compiler
+flags and the platform (OS and CPU architecture: a cache folder shared by several machines never hands one a library
+built for another), so a compile is paid once per model family and goal set. :func:`build_in_background` starts such a
 build in a detached, low-priority process, so that a solve need not wait for it.
 
 The compiler (:func:`compiler_command`): ``$CC``, else the first of :data:`SYSTEM_COMPILERS` on the PATH, else zig's
 C compiler from the ``ziglang`` package (``pip install 'collocate[compiler]'``), so that a machine without a C
-compiler of its own compiles too.
+compiler of its own compiles too. zig's compiler gets :data:`ZIG_FLAGS` as well, and keeps its intermediate files
+in the build's temporary folder.
 
 Cache folder: ``$COLLOCATE_CACHE`` or ``~/.cache/collocate/kernels``.
 """
@@ -19,6 +21,7 @@ from __future__ import annotations
 import hashlib
 import importlib.util
 import os
+import platform
 import shlex
 import shutil
 import subprocess
@@ -36,6 +39,12 @@ DEFAULT_FLAGS = ("-O1", "-fPIC", "-shared")
 SYSTEM_COMPILERS = ("gcc", "cc", "clang")
 #: zig's C compiler, from the ``ziglang`` package (the ``compiler`` extra), where no system compiler is found
 ZIG_CC = (sys.executable, "-m", "ziglang", "cc")
+#: flags zig's C compiler gets on top of the build's: no debug information (zig adds it by default; it doubles a
+#: kernel library's size), the architecture's baseline CPU instead of this machine's (zig's default), so that, as
+#: with gcc's default, a library in a cache shared by several machines (a cluster's home folder) runs on every CPU
+#: of the architecture, and no SLP vectorizer (zig runs clang at -O2 for -O1; at the baseline CPU that pass alone
+#: took 3.5 minutes of a large Hessian kernel's compile, for no measurable gain at run time: docs/benchmarks.md)
+ZIG_FLAGS = ("-g0", "-mcpu=baseline", "-fno-slp-vectorize")
 #: a background build older than this (s) is taken as dead and may be started again
 STALE_BUILD_S = 1800.0
 
@@ -46,7 +55,8 @@ def cache_folder() -> Path:
 
 
 def kernel_key(fn: ca.Function, flags=DEFAULT_FLAGS) -> str:
-    """Cache key of a function: sha256 of its serialization, the CasADi version and the compiler flags."""
+    """Cache key of a function: sha256 of its serialization, the CasADi version, the compiler flags and the
+    platform (OS and CPU architecture)."""
     return _key(fn.serialize(), flags)
 
 
@@ -54,6 +64,7 @@ def _key(source: str, flags) -> str:
     digest = hashlib.sha256(source.encode())
     digest.update(ca.__version__.encode())
     digest.update(" ".join(flags).encode())
+    digest.update(f"{sys.platform} {platform.machine()}".encode())
     return digest.hexdigest()[:24]
 
 
@@ -154,11 +165,18 @@ def _build(fn: ca.Function, library: Path, flags, compiler: str | None) -> None:
         generator.add(fn)
         generator.generate(tmp + os.sep)  # in the private folder: concurrent builds never share a file
         partial = Path(tmp) / library.name
-        run = subprocess.run([*command, *_platform_flags(flags), str(source), "-o", str(partial), "-lm"],
-                             capture_output=True, text=True)
+        zig = _is_zig(command)  # its object files go to ``tmp``, not a copy of each kernel's into zig's own cache
+        run = subprocess.run([*command, *_platform_flags(flags), *(ZIG_FLAGS if zig else ()), str(source),
+                              "-o", str(partial), "-lm"], capture_output=True, text=True,
+                             env={**os.environ, "ZIG_LOCAL_CACHE_DIR": tmp} if zig else None)
         if run.returncode != 0:
             raise CollocateError(f"compiling kernel {fn.name()} failed: {run.stderr.strip()[-500:]}")
         shutil.move(str(partial), library)  # atomic enough: a finished library appears only when complete
+
+
+def _is_zig(command: list[str]) -> bool:
+    """Whether ``command`` runs zig's C compiler (the ``ziglang`` package's, or a ``zig cc`` asked for)."""
+    return command[:len(ZIG_CC)] == list(ZIG_CC) or (Path(command[0]).stem == "zig" and command[1:2] == ["cc"])
 
 
 def _platform_flags(flags) -> list[str]:
