@@ -70,12 +70,18 @@ def _no_system_compiler(monkeypatch, tmp_path):
     monkeypatch.delenv("CC", raising=False)
 
 
-def test_zig_compiles_where_no_system_compiler_is_found(tmp_path, monkeypatch):
-    """Without gcc, cc or clang on the PATH, the ziglang package's C compiler builds the kernel, and it equals
-    CasADi's own evaluation."""
+@pytest.fixture
+def zig_only(tmp_path, monkeypatch):
+    """zig's compiler as the only one (no system compiler on the PATH), the kernel cache in ``tmp_path / "cache"``."""
     pytest.importorskip("ziglang", reason="the compiler extra (ziglang) is not installed")
     monkeypatch.setenv("COLLOCATE_CACHE", str(tmp_path / "cache"))
     _no_system_compiler(monkeypatch, tmp_path)
+    return tmp_path / "cache" / "kernels"
+
+
+def test_zig_compiles_where_no_system_compiler_is_found(zig_only):
+    """Without gcc, cc or clang on the PATH, the ziglang package's C compiler builds the kernel, and it equals
+    CasADi's own evaluation."""
     assert kernels.compiler_command() == list(kernels.ZIG_CC)
     fn = _small_function()
     fast = kernels.compiled(fn)
@@ -84,17 +90,19 @@ def test_zig_compiles_where_no_system_compiler_is_found(tmp_path, monkeypatch):
         np.testing.assert_allclose(np.array(ours), np.array(ref), rtol=1e-12, atol=1e-14)
 
 
-def test_zig_builds_portable_libraries_and_leaves_no_copies(tmp_path, monkeypatch):
+@pytest.fixture
+def objdump():
+    """The system's objdump, looked up before a fixture empties the PATH (None where there is none)."""
+    return shutil.which("objdump")
+
+
+def test_zig_builds_portable_libraries_and_leaves_no_copies(objdump, zig_only, tmp_path, monkeypatch):
     """A zig-built kernel has no debug information, no instructions beyond the architecture's baseline (zig's
     default is this machine's CPU: AVX where it has it, which an older node sharing the cache would not run), and
     zig's own cache keeps no copy of its object file."""
-    pytest.importorskip("ziglang", reason="the compiler extra (ziglang) is not installed")
-    objdump = shutil.which("objdump")  # looked up before the PATH loses the system's tools
-    monkeypatch.setenv("COLLOCATE_CACHE", str(tmp_path / "cache"))
     monkeypatch.setenv("ZIG_GLOBAL_CACHE_DIR", str(tmp_path / "zig_cache"))
-    _no_system_compiler(monkeypatch, tmp_path)
     kernels.compiled(_small_function())
-    (library,) = (tmp_path / "cache" / "kernels").glob("small_kernel_*.so")
+    (library,) = zig_only.glob("small_kernel_*.so")
     assert b".debug_info" not in library.read_bytes()
     assert not list((tmp_path / "zig_cache").glob("**/small_kernel*"))
     if objdump:
