@@ -373,7 +373,7 @@ def problem_data(model: Model, transcription: str) -> dict:
             "participant": {"mass_kg": round(model.total_mass, 4), "height_m": HEIGHT_M, "affected_side": "right"},
             "trial": {"ik": IK_FILE, "grf": GRF_FILE, "mapping": "r=right,l=left", "filter": {"cutoff_hz": None},
                       "event_threshold_n": DEMO_EVENT_THRESHOLD_N}}
-    for key in ("window", "mesh", "transcription", "goals", "bounds", "initial_guess", "solver"):
+    for key in ("window", "mesh", "transcription", "design_space", "goals", "bounds", "initial_guess", "solver"):
         data[key] = copy.deepcopy(gupta[key])
     data["transcription"] = transcription
     return data

@@ -71,9 +71,10 @@ goals:
   foot_path:
     weight: 1000
 
+# The knee's alignment (knee_adduction_*, knee_rotation_*) is held to the IK within 1° by default (design_space, as
+# problems/kam_reduction.yaml; docs/walkable-designs.md): a foot path is a change a person walks, and the knee's
+# frontal angle is not one. Until 2026-12-25 this file let the affected knee adduct ±10° (paper 004).
 bounds:
-  relative_to_data:
-    "knee_adduction_{affected}": {lower_deg: -10, upper_deg: 10}
   around_data_default: {rotations_deg: 30, translations_m: 0.2}
 
 initial_guess:

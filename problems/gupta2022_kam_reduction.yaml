@@ -81,6 +81,13 @@ goals:
       "knee_adduction_{affected}": 100
       "knee_angle_{affected}": kfm_rule
 
+# Paper 004 as published: the design may change the knee's alignment (its frontal angle within ±10° of the IK, below).
+# collocate holds it by default (design_space.knee_alignment: held, within 1° of the IK), since a person cannot be
+# coached to bend the knee 5–10° in the frontal plane; freed, the summary warns when the design changes it and the
+# attribution says how much of the KAM change it carries (docs/walkable-designs.md).
+design_space:
+  knee_alignment: free
+
 bounds:
   # Paper 004 §2.3: affected knee adduction "within 10° of its values from inverse kinematics".
   relative_to_data:

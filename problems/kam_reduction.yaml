@@ -138,10 +138,18 @@ goals:
       "knee_adduction_{affected}": 300
       "knee_angle_{affected}": kfm_rule
 
+# Not paper 004's ±10° (docs/walkable-designs.md): the knee's frontal and transverse coordinates (knee_adduction_*,
+# knee_rotation_*, both legs, added by add_knee_dofs; the IK has none, or holds them locked) are held to the IK,
+# so that a design changes the gait, not the knee's alignment. With them free (±10°) the designs bent the affected
+# knee 5–10° in the frontal plane and moved it 2–3 cm medially: an osteotomy, not a gait. The tolerance, measured on
+# the twelve shared trials (docs/walkable-designs.md): every design uses all of it (about 2.3 N·m of KAM per degree),
+# so the knee's alignment was among the two largest sources of the KAM change on 6 of 12 at 1°, on 1 of 12 at 0.5°;
+# the median KAM reductions against the simulated baseline were 22.9 / 28.9 % (1°) and 21.0 / 26.2 % (0.5°).
+design_space:
+  knee_alignment: held
+  tolerance_deg: 0.5
+
 bounds:
-  # Paper 004 §2.3: affected knee adduction "within 10° of its values from inverse kinematics".
-  relative_to_data:
-    "knee_adduction_{affected}": {lower_deg: -10, upper_deg: 10}
   # method.md §2: "the other coordinates within sensible ranges around the data" (choice: ±30°, ±0.2 m).
   around_data_default: {rotations_deg: 30, translations_m: 0.2}
   # Not in paper 004 (evidence: docs/validation.md): paper 004's penalties alone raise the second KFM peak on 11 of

@@ -81,6 +81,8 @@ goals:
     weight: 10
     factors:
       "knee_adduction_{{affected}}": 100
+design_space:
+  knee_alignment: free
 bounds:
   relative_to_data:
     "knee_adduction_{{affected}}": {{lower_deg: -10, upper_deg: 10}}

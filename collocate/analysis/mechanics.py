@@ -317,7 +317,7 @@ def per_kg(moment_nm, mass_kg: float):
     return np.asarray(moment_nm, float) / mass_kg
 
 
-def _peak_samples(time, curve, stance_start: float, stance_end: float) -> tuple[int, int]:
+def peak_samples(time, curve, stance_start: float, stance_end: float) -> tuple[int, int]:
     """Indices of the maxima of ``curve`` over the first half [HS, HS + T/2] and the second half [HS + T/2, TO] of
     the stance (T = TO − HS; times in s)."""
     time, curve = np.asarray(time, float), np.asarray(curve, float)
@@ -334,7 +334,7 @@ def peaks(time, curve, stance_start: float, stance_end: float) -> tuple[float, f
     """(first, second) peak: the maximum of ``curve`` over samples with time in the first half
     [HS, HS + T/2] resp. the second half [HS + T/2, TO] of the stance (T = TO − HS), s."""
     curve = np.asarray(curve, float)
-    return tuple(float(curve[i]) for i in _peak_samples(time, curve, stance_start, stance_end))
+    return tuple(float(curve[i]) for i in peak_samples(time, curve, stance_start, stance_end))
 
 
 def peak_phases(time, curve, stance_start: float, stance_end: float) -> tuple[float, float]:
@@ -342,6 +342,6 @@ def peak_phases(time, curve, stance_start: float, stance_end: float) -> tuple[fl
     boundary of its half: the curve has no hump of its own there."""
     time = np.asarray(time, float)
     return tuple(float(100.0 * (time[i] - stance_start) / (stance_end - stance_start))
-                 for i in _peak_samples(time, curve, stance_start, stance_end))
+                 for i in peak_samples(time, curve, stance_start, stance_end))
 
 

@@ -6,6 +6,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from .cues import largest_sources
+
 #: a fitted contact sphere this close to its offset limit (fraction of the limit) is "at the limit"
 AT_LIMIT = 0.99
 #: % body weight RMS: stance-foot vertical GRF farther than this from the plates is not a faithful stand-in
@@ -106,4 +108,36 @@ def peak_phase_warnings(phases: dict, post: str = "the simulated", pre: str = "t
             if abs(after - before) > PEAK_PHASE_WARN_PCT:
                 out.append(f"{post} {which} {name.upper()} peak lies at {after:.0f} % of the stance, {pre} "
                            f"at {before:.0f} %: the two peaks compare different events of the stance")
+    return out
+
+
+def design_space_warnings(names, change_deg, attribution, held, knee_alignment, mode: str) -> list[str]:
+    """A design that leans on what no gait retraining teaches: its largest KAM source (``attribution``,
+    :func:`collocate.analysis.cues.kam_attribution`) is the knee's alignment; its largest mean change against the
+    simulated baseline (``change_deg`` per coordinate of ``names``, deg) is in a held coordinate (``held``) or the
+    knee's alignment (``knee_alignment``, the affected knee's coordinates); or the design space frees the knee's
+    alignment (``mode`` = ``design_space.knee_alignment``) and the design changes it."""
+    out = []
+    if attribution:
+        top = largest_sources(attribution, 1)
+        if top and top[0]["source"] == "knee_alignment":
+            first, second = top[0]["kam_change_nm"]
+            out.append(f"the largest source of the KAM change is the knee's alignment ({first:+.1f}/{second:+.1f} N·m "
+                       "of the first/second peak): the design bends the knee in the frontal plane, which no gait "
+                       "retraining teaches (design_space.knee_alignment: held)")
+    if change_deg is None or not len(names):
+        return out
+    delta = np.asarray(change_deg, float)
+    k = int(np.argmax(np.abs(delta)))
+    name = names[k]
+    if abs(delta[k]) >= CHANGE_WARN_DEG and (name in set(held) or name in set(knee_alignment)):
+        kind = "a held coordinate" if name in set(held) else "the knee's alignment"
+        out.append(f"the design's largest change against the simulated baseline ({delta[k]:+.1f}° mean over the "
+                   f"window) is in {name}, {kind}: not a change a person can be coached to make")
+    if mode == "free":
+        moved = [(n, d) for n, d in zip(names, delta) if n in set(knee_alignment)]
+        if moved:
+            text = ", ".join(f"{n} {d:+.1f}°" for n, d in moved)
+            out.append(f"the design space frees the knee's alignment (design_space.knee_alignment: free): the design "
+                       f"changes the knee's alignment ({text} mean against the simulated baseline), not only the gait")
     return out

@@ -163,6 +163,12 @@ class Trial:
     def coordinate_names(self) -> list[str]:
         return list(self.coordinates.labels)
 
+    def measured_coordinate_names(self, tolerance: float = 1e-9) -> list[str]:
+        """The IK's coordinates that vary over the trial (range above ``tolerance``, rad or m): a column that is
+        constant (a coordinate the IK held locked, e.g. RCNL's knee adduction at 0) measured nothing."""
+        data = np.asarray(self.coordinates.data, float)
+        return [n for k, n in enumerate(self.coordinates.labels) if np.ptp(data[:, k]) > tolerance]
+
     @property
     def span(self) -> tuple[float, float]:
         """Time span (s) covered by both coordinates and ground reactions."""

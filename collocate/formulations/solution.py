@@ -24,7 +24,7 @@ import mujoco
 import numpy as np
 
 from .. import __version__
-from ..analysis import mechanics, summaries, trust
+from ..analysis import cues, mechanics, summaries, trust
 from ..analysis.consistency import consistency_check
 from ..conventions import COP_MIN_LOAD_N, GRAVITY
 from ..data import Table, grf_table, write_external_loads, write_storage
@@ -104,11 +104,69 @@ class Solution:
         side = self.setup.problem.affected_side
         hinge = [i for i, c in enumerate(self.model.coordinates) if c.kind == "hinge"]
         change = np.degrees(np.mean(self.q[:, hinge] - self.setup.ocp.reference(self.times)[0][:, hinge], axis=0))
+        names = [self.model.coordinate_names[i] for i in hinge]
+        problem = self.setup.problem
         return (trust.grf_fit_warnings(self.tracking_quality(), side)
-                + trust.untracked_change_warnings([self.model.coordinate_names[i] for i in hinge], change,
-                                                  self.setup.trial.coordinate_names)
+                + trust.untracked_change_warnings(names, change, self.setup.trial.measured_coordinate_names())
+                + trust.design_space_warnings(names, self._change_vs_baseline_deg(hinge), self.attribution(),
+                                              problem.design_space.held_coordinates(problem.bounds),
+                                              cues.knee_alignment_coordinates(side),
+                                              problem.design_space.knee_alignment)
                 + trust.unfinished_baseline_warnings(self.simulated_baseline)
                 + trust.peak_phase_warnings(self.peak_phases()))
+
+    def _change_vs_baseline_deg(self, hinge) -> np.ndarray | None:
+        """Mean change design − simulated baseline (deg) of the coordinates ``hinge`` (None without a baseline)."""
+        if self.simulated_baseline is None:
+            return None
+        return np.degrees(np.mean(self.q[:, hinge] - self.simulated_baseline.q[:, hinge], axis=0))
+
+    def kam_peak_samples(self) -> tuple[int, int]:
+        """Indices of the collocation points of the (first, second) KAM peak over the trial's affected stance."""
+        hs, to = self.setup.knee_moments_pre["stance"]
+        return mechanics.peak_samples(self.times, self.knee_moments()["kam_post"], hs, to)
+
+    def attribution(self) -> list | None:
+        """Where the KAM peaks' change against the simulated baseline comes from
+        (:func:`collocate.analysis.cues.kam_attribution`; ``summary.json["attribution"]``); None without a
+        simulated baseline."""
+        return self._once("attribution", self._attribution_or_none)
+
+    def _attribution(self) -> list | None:
+        base = self.simulated_baseline
+        if base is None:
+            return None
+        side = self.setup.problem.affected_side
+        inputs = []
+        for solution in (base, self):
+            foot = solution.motion().foot(side)
+            inputs.append({"q": solution.q, "u": solution.u, "a": solution.a, "force": foot.force,
+                           "cop": np.nan_to_num(foot.cop),
+                           "peaks": solution.kam_peak_samples()})
+        change = np.subtract(self.peak_summary()["kam_peaks_nm"]["post"], base.peak_summary()["kam_peaks_nm"]["post"])
+        return cues.kam_attribution(self.model, side, inputs[0], inputs[1], change)
+
+    def _attribution_or_none(self) -> list | None:
+        try:
+            return self._attribution()
+        except CollocateError:  # a motion without both halves of the stance
+            return None
+
+    def cues(self, measured, threshold_n: float) -> dict:
+        """``summary.json["cues"]`` (:func:`collocate.analysis.cues.cue_table`): the cues of the measured trial
+        (``measured``, a Motion on the solution's times), the simulated baseline and the design, with
+        ``threshold_n`` (N) the analyses' event threshold."""
+        side = self.setup.problem.affected_side
+        pre = self.setup.knee_moments_pre
+        hs, to = pre["stance"]
+        first = lambda time, kam: float(time[mechanics.peak_samples(time, kam, hs, to)[0]])  # noqa: E731
+        values = lambda motion, t: _cues_or_none(self.model, motion, side, threshold_n, t)  # noqa: E731
+        design = values(self.motion(), first(self.times, self.knee_moments()["kam_post"]))
+        base = self.simulated_baseline
+        return cues.cue_table(values(measured, first(pre["time"], pre["kam"])),
+                              None if base is None else values(base.motion(), first(base.times,
+                                                                                    base.knee_moments()["kam_post"])),
+                              design or {})
 
     @property
     def mesh(self) -> np.ndarray:
@@ -228,9 +286,19 @@ class Solution:
         measured = f"KAM {fmt(peaks['kam_peaks_nm'])}, KFM {fmt(peaks['kfm_peaks_nm'])}"
         if versus is None:
             return f"{head}; against the measured trial: {measured}; {verdict}"
+        sources = f"; the KAM change comes mostly from {cues.describe_sources(self.attribution())}" \
+            if self.success and self.attribution() else ""
         return (f"{head}; against the simulated baseline (same model, contact and mesh, knee penalties off): KAM "
-                f"{fmt(versus['kam_peaks_nm'])}, KFM {fmt(versus['kfm_peaks_nm'])}; {verdict}; against the measured "
-                f"trial: {measured}")
+                f"{fmt(versus['kam_peaks_nm'])}, KFM {fmt(versus['kfm_peaks_nm'])}; {verdict}{sources}; against the "
+                f"measured trial: {measured}")
+
+
+def _cues_or_none(model, motion, side: str, threshold_n: float, first_peak_s: float) -> dict | None:
+    """:func:`collocate.analysis.cues.cue_values`, or None when the motion lacks a gait event a cue needs."""
+    try:
+        return cues.cue_values(model, motion, side, threshold_n, first_peak_s)
+    except CollocateError:
+        return None
 
 
 KFM_TOLERANCE = 1.05  # paper 004 / issue 5: no KFM peak more than 5 % above the trial's
@@ -347,6 +415,13 @@ def write_outputs(solution: Solution, out: Path) -> None:
         versus = {f"{m}_peaks_nm": {"pre": base_peaks[f"{m}_peaks_nm"]["post"],
                                     "post": summary[f"{m}_peaks_nm"]["post"]} for m in ("kam", "kfm")}
         summary["outcome"]["vs_simulated"] = outcome(versus, summary["simulated_baseline"]["analysis"])
+        summary["attribution"] = solution.attribution()
+    summary["design_space"] = solution.setup.problem.design_space.summary(solution.setup.problem.bounds)
+    summary["cues"] = solution.cues(trial_motion(model, solution.setup.trial, solution.times,
+                                                 solution.setup.problem.filter, solution.setup.problem.affected_side,
+                                                 belt_velocity=solution.floor_velocity),
+                                    (summary["analysis"] or {}).get("event_threshold_n",
+                                                                    solution.setup.problem.event_threshold_n))
     (out / "summary.json").write_text(json.dumps(summary, indent=2, default=float))
 
 

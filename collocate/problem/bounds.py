@@ -54,12 +54,13 @@ class PathBound:
 @dataclass(frozen=True)
 class CoordinateBound(PathBound):
     """``coordinate`` within [lower, upper] (``relative=False``) or within [q_exp(t) + lower, q_exp(t) + upper]
-    (``relative=True``); rad for hinges, m for slides."""
+    (``relative=True``); rad for hinges, m for slides. ``held``: a coordinate the design space holds to the IK."""
 
     coordinate: str
     lower: float
     upper: float
     relative: bool = False
+    held: bool = False  # from the design space (collocate.problem.design_space), not from bounds:
 
     def coordinate_limits(self, model, q_ref, lower, upper):
         i = model.coordinate_index(self.coordinate)

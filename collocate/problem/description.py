@@ -16,6 +16,7 @@ from dataclasses import asdict, dataclass, field, replace
 from .bounds import CoordinateBound, KneeFlexionMomentCeiling, PathBound
 from ..conventions import other_side
 from ..data.processing import FilterSpec
+from .design_space import DesignSpace
 from .goals import Effort, Goal
 from .inverse import InverseSettings
 
@@ -51,6 +52,7 @@ class Problem:
     event_threshold_n: float = 20.0
     belt_velocity: tuple | str | None = None  # walking-surface velocity (m/s, ground frame); "auto"; None = at rest
     window: Window = Window()
+    design_space: DesignSpace = DesignSpace()  # which coordinates a design may change (held ones: bounds)
     mesh_interval_s: float = 0.01
     transcription: str = "trapezoidal"
     formulation: str = "collocation"  # "collocation" (paper 004) | "inverse" (papers 002, 001, 003)

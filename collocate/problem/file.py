@@ -33,6 +33,7 @@ from .ipopt_options import ipopt_option_problem, ipopt_value
 from ..model.model import Model, load_model
 from ..osim.importer import import_osim
 from .description import Problem, Window
+from .design_space import DesignSpace
 from .schema import PLACEHOLDERS, SCHEMA, SOLVER_KEYS
 
 MODEL_SUFFIXES = (".xml", ".osim")
@@ -436,6 +437,7 @@ class _Builder:
             event_threshold_n=float(trial["event_threshold_n"]),
             belt_velocity=_belt(trial.get("belt_velocity_m_s")),
             window=self.window(raw.get("window", {}), data["window"]),
+            design_space=DesignSpace.from_spec(data["design_space"]),
             mesh_interval_s=float(data["mesh"]["interval_s"]), transcription=data["transcription"],
             formulation=data["formulation"], inverse=InverseSettings.from_spec(data["inverse"]),
             pelvis_loads=data["dynamics"]["pelvis_loads"],
@@ -548,6 +550,7 @@ def _resolve_bounds(problem: Problem, names: _Names, coordinates: dict) -> tuple
             resolved = replace(bound, coordinate=name)
             _check_bound(problem, coordinates[name], resolved, field)
             out.append(resolved)
+    out += _held_bounds(problem, names, coordinates, seen)
     if problem.around_data_default is not None:
         rotation, translation = problem.around_data_default
         for name, c in coordinates.items():
@@ -555,6 +558,30 @@ def _resolve_bounds(problem: Problem, names: _Names, coordinates: dict) -> tuple
                 half = translation if c.kind == "slide" else rotation
                 out.append(CoordinateBound(name, -half, half, relative=True))
     return tuple(out)
+
+
+def _held_bounds(problem: Problem, names: _Names, coordinates: dict, seen: set) -> list:
+    """The design space's held coordinates as relative bounds (added to ``seen``); a held coordinate with a
+    ``bounds.relative_to_data`` entry of its own is an error naming both fields."""
+    out, held, space = [], set(), problem.design_space
+    explicit = [b.coordinate for b in problem.bounds if isinstance(b, CoordinateBound) and b.relative]
+    for pattern, field, required in space.patterns():
+        if not required and pattern not in coordinates:
+            continue  # the model has no such knee coordinate
+        for name in names.expand(pattern, field):
+            if name in held:
+                continue
+            if (name, True) in seen:
+                given = next(p for p in explicit if name in names.expand(p, "bounds.relative_to_data"))
+                raise problem_error(problem, f"bounds.relative_to_data.{given}",
+                                    f"{name} is held by {field} (within ±{math.degrees(space.tolerance_rad):g}° / "
+                                    f"±{space.tolerance_m:g} m of the IK), so it takes no bound of its own: free it "
+                                    "(design_space.knee_alignment: free, or drop it from design_space.held), or drop "
+                                    f"bounds.relative_to_data.{given}")
+            held.add(name)
+            seen.add((name, True))
+            out.append(space.bound(name, coordinates[name].kind))
+    return out
 
 
 def resolve(problem: Problem, model) -> Problem:

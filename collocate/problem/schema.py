@@ -10,6 +10,7 @@ from __future__ import annotations
 
 from ..data.processing import DEFAULT_CUTOFF_HZ, DEFAULT_ORDER
 from .description import PELVIS_LOADS
+from .design_space import design_space_schema
 from .goals import goals_schema
 from .inverse import inverse_schema
 
@@ -150,6 +151,7 @@ SCHEMA: dict = {
                                       "weight per (deviation / 1°)² and (0.02 s × its rate / 1°)², mean over frames "
                                       "and coordinates (0: the IK fixed)", minimum=0, default=0.0),
         }, default={}),
+        "design_space": design_space_schema(),
         "bounds": _obj("coordinate bounds, in addition to the model's ranges", {
             "absolute": {"type": "object", "default": {}, "additionalProperties": _BOUND,
                          "description": "coordinate pattern → lower ≤ q ≤ upper (inside the coordinate's range)"},
