@@ -36,7 +36,9 @@ and each source is the change of one group of inputs, baseline → design:
 * ``grf_magnitude``: |F|; ``grf_direction``: F/|F|.
 
 Every product's change is split at the midpoint (Δ(ab) = ā·Δb + Δa·b̄: lever terms take the mean force, force terms
-the mean lever, about the mean tibia axis), so the sources add up to the moment's change exactly. The tibia's turn
+the mean lever, about the mean tibia axis), so the sources add up to the moment's change exactly; the force's
+change is Δ|F|·u + min(|F_b|, |F_d|)·Δu with u the larger force's direction (a force near zero has no direction
+worth crediting), and an unloaded foot's CoP is taken where the other motion's is in the foot. The tibia's turn
 changes the moment's projection on its axis (M̄·Δx): the knee's alignment coordinates' share goes to
 ``knee_alignment``, the rest of the turn about the vertical to ``foot_progression_angle`` (the leg turned in or out
 with the foot), its tilt to ``hip``. ``segment_dynamics`` is the change of the part of the model's KAM that moves
@@ -255,8 +257,10 @@ def attribute_peak(base: PeakInputs, design: PeakInputs, kam_change_nm: float, s
     out["hip"] += float(side_sign(side) * moment @ (x_x - x_t))
     size_b, size_x = np.linalg.norm(force_b), np.linalg.norm(force_x)
     unit_b, unit_x = force_b / size_b, force_x / size_x
-    out["grf_magnitude"] = frontal_moment(lever, (size_x - size_b) * 0.5 * (unit_b + unit_x), axis, side)
-    out["grf_direction"] = frontal_moment(lever, 0.5 * (size_b + size_x) * (unit_x - unit_b), axis, side)
+    # ΔF = Δ|F|·u + min(|F|)·Δu, u the larger force's direction: exact, and a turn of a force near zero counts little
+    unit, smaller = (unit_b, size_x) if size_x < size_b else (unit_x, size_b)
+    out["grf_magnitude"] = frontal_moment(lever, (size_x - size_b) * unit, axis, side)
+    out["grf_direction"] = frontal_moment(lever, smaller * (unit_x - unit_b), axis, side)
     out["segment_dynamics"] = float(design.dynamics_nm - base.dynamics_nm)
     out["remainder"] = kam_change_nm - sum(out.values())
     return {name: out[name] for name in SOURCES}
@@ -285,19 +289,35 @@ def segment_dynamics_kam(model, q, u, a, side: str) -> np.ndarray:
     return external_knee_moments_from_forces(model, tau, side)["kam"]
 
 
+def _loaded_cops(model, side: str, q_b, cop_b, q_x, cop_x) -> tuple[np.ndarray, np.ndarray]:
+    """The two CoPs (m), an unloaded foot's (NaN: its force is too small to place one) taken at the other's place
+    in the foot (so that no source is credited with a lever of no force), or at the ankle when both are unloaded."""
+    found = [np.asarray(c, float) for c in (cop_b, cop_x)]
+    if all(np.all(np.isfinite(c)) for c in found):
+        return found[0], found[1]
+    legs = [leg_landmarks(model, q, side) for q in (q_b, q_x)]
+    if not any(np.all(np.isfinite(c)) for c in found):
+        return legs[0].ankle[0], legs[1].ankle[0]
+    k = 0 if np.all(np.isfinite(found[0])) else 1
+    in_foot = legs[k].foot_rotation[0].T @ (found[k] - legs[k].ankle[0])
+    found[1 - k] = legs[1 - k].ankle[0] + legs[1 - k].foot_rotation[0] @ in_foot
+    return found[0], found[1]
+
+
 def kam_attribution(model, side: str, base: dict, design: dict, kam_change_nm) -> list:
     """``summary.json["attribution"]``: ``[{"source", "kam_change_nm": [first, second]}]`` over :data:`SOURCES`.
 
     ``base`` / ``design``: ``{"q", "u", "a": (points, n), "force", "cop": (points, 3), "peaks": (i1, i2)}``: the
-    states and accelerations and the stance foot's ground reaction at the collocation points, and the samples of the
-    two KAM peaks; ``kam_change_nm``: (first, second) design − baseline (N·m)."""
+    states and accelerations and the stance foot's ground reaction at the collocation points (CoP NaN while
+    unloaded), and the samples of the two KAM peaks; ``kam_change_nm``: (first, second) design − baseline (N·m)."""
     per_peak = []
     for k in range(2):
         i, j = base["peaks"][k], design["peaks"][k]
         dyn = [segment_dynamics_kam(model, m["q"][n], m["u"][n], m["a"][n], side)[0]
                for m, n in ((base, i), (design, j))]
-        b = peak_inputs(model, base["q"][i], base["force"][i], base["cop"][i], side, dynamics_nm=dyn[0])
-        x = peak_inputs(model, design["q"][j], design["force"][j], design["cop"][j], side, base["q"][i], dyn[1])
+        cop_b, cop_x = _loaded_cops(model, side, base["q"][i], base["cop"][i], design["q"][j], design["cop"][j])
+        b = peak_inputs(model, base["q"][i], base["force"][i], cop_b, side, dynamics_nm=dyn[0])
+        x = peak_inputs(model, design["q"][j], design["force"][j], cop_x, side, base["q"][i], dyn[1])
         per_peak.append(attribute_peak(b, x, float(kam_change_nm[k]), side))
     return [{"source": name, "kam_change_nm": [per_peak[0][name], per_peak[1][name]]} for name in SOURCES]
 

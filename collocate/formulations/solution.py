@@ -141,7 +141,7 @@ class Solution:
         for solution in (base, self):
             foot = solution.motion().foot(side)
             inputs.append({"q": solution.q, "u": solution.u, "a": solution.a, "force": foot.force,
-                           "cop": np.nan_to_num(foot.cop),
+                           "cop": foot.cop,
                            "peaks": solution.kam_peak_samples()})
         change = np.subtract(self.peak_summary()["kam_peaks_nm"]["post"], base.peak_summary()["kam_peaks_nm"]["post"])
         return cues.kam_attribution(self.model, side, inputs[0], inputs[1], change)
