@@ -23,6 +23,7 @@ from pathlib import Path
 import numpy as np
 
 from . import figures, mechanics, summaries
+from .cues import describe_sources
 from .animation import animate
 from ..conventions import SIDES
 from ..data import FootReaction, read_storage
@@ -265,6 +266,11 @@ def headline(results, stats: dict) -> str:
                               for i, k in enumerate(("first", "second")))
             items.insert(0, f"<li class='versus-simulated'>{name} against the simulated baseline (same model, contact "
                             f"and mesh, knee penalties off): {shown}</li>")
+    for r in results:  # where the KAM change comes from (summary.json["attribution"], docs/walkable-designs.md)
+        if r.summary.get("attribution"):
+            sources = html.escape(describe_sources(r.summary["attribution"]))
+            items.insert(1, f"<li class='attribution'>{html.escape(r.name)}: the KAM change against the simulated "
+                            f"baseline comes mostly from {sources}</li>")
     criteria = "both KAM peaks lower, neither KFM peak more than 5 % higher"
     measured = [_get(r.summary, "paper_outcome.vs_measured.met") if _get(r.summary, "paper_outcome.vs_measured")
                 else _get(r.summary, "paper_outcome.met") for r in results]
