@@ -57,7 +57,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..conventions import SIDE_SUFFIX, UP, side_sign
-from .mechanics import (Motion, belt_velocity, body_frames, external_knee_moments_from_forces, horizontal,
+from .mechanics import (Motion, belt_velocity, body_frames, external_knee_moments_from_forces, hip_centre, horizontal,
                         knee_centre, lateral_direction, pelvis_velocity, progression_direction, stance)
 from . import summaries
 
@@ -106,21 +106,13 @@ class Leg:
         return self.knee - self.hip - self.line_fraction[:, None] * (self.ankle - self.hip)
 
 
-def _joint_anchor(model, joint: str, body: str, q) -> np.ndarray:
-    found = next((j for j in model.joints if j.name == joint), None)
-    anchor = np.zeros(3) if found is None else np.asarray(model.mjmodel.jnt_pos[found.joint_id], float)
-    origins, rotations = body_frames(model, q)
-    b = model.body_id(body)
-    return origins[:, b] + rotations[:, b] @ anchor
-
-
 def leg_landmarks(model, q, side: str) -> Leg:
     """:class:`Leg` of ``side`` at configurations ``q`` (N, n; rad / m, model order)."""
     q = np.atleast_2d(np.asarray(q, float))
     s = SIDE_SUFFIX[side]
     origins, rotations = body_frames(model, q)
     return Leg(pelvis=origins[:, model.body_id("pelvis")],
-               hip=_joint_anchor(model, f"hip_flexion_{s}", f"femur_{s}", q),
+               hip=hip_centre(model, q, side),
                knee=knee_centre(model, q, side), ankle=origins[:, model.body_id(f"talus_{s}")],
                foot_rotation=rotations[:, model.body_id(f"calcn_{s}")],
                tibia_axis=rotations[:, model.body_id(f"tibia_{s}"), :, 0])

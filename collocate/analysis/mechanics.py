@@ -140,12 +140,23 @@ def body_points(model: Model, q, body: str, point_body=(0.0, 0.0, 0.0)) -> np.nd
     return origins[:, b] + rotations[:, b] @ np.asarray(point_body, float)
 
 
+def joint_centre(model: Model, q, joint: str, body: str) -> np.ndarray:
+    """A joint's centre (N, 3) m, ground frame: its anchor in ``body`` (the body's origin without the joint)."""
+    found = next((j for j in model.joints if j.name == joint), None)
+    anchor = np.zeros(3) if found is None else np.asarray(model.mjmodel.jnt_pos[found.joint_id], float)
+    return body_points(model, q, body, anchor)
+
+
 def knee_centre(model: Model, q, side: str) -> np.ndarray:
     """Knee joint centre (N, 3) m, ground frame: the ``knee_angle_<s>`` joint anchor in ``tibia_<s>``."""
     s = SIDE_SUFFIX[side]
-    joint = next((j for j in model.joints if j.name == f"knee_angle_{s}"), None)
-    anchor = np.zeros(3) if joint is None else np.asarray(model.mjmodel.jnt_pos[joint.joint_id], float)
-    return body_points(model, q, f"tibia_{s}", anchor)
+    return joint_centre(model, q, f"knee_angle_{s}", f"tibia_{s}")
+
+
+def hip_centre(model: Model, q, side: str) -> np.ndarray:
+    """Hip joint centre (N, 3) m, ground frame: the ``hip_flexion_<s>`` joint anchor in ``femur_<s>``."""
+    s = SIDE_SUFFIX[side]
+    return joint_centre(model, q, f"hip_flexion_{s}", f"femur_{s}")
 
 
 def ankle_centre(model: Model, q, side: str) -> np.ndarray:

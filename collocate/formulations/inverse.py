@@ -450,16 +450,11 @@ def _prescribed(problem: Problem, names) -> set:
     """The coordinates ``inverse.prescribed`` names (patterns; each must match one) and those the design space
     holds (``design_space``: the knee's alignment unless freed, and ``design_space.held``), which keep their fit."""
     out = set()
-    for pattern, where, required in problem.design_space.patterns():
+    listed = [(p, f"inverse.prescribed[{i}]", True) for i, p in enumerate(problem.inverse.prescribed)]
+    for pattern, where, required in problem.design_space.patterns() + listed:
         hits = [n for n in names if fnmatch.fnmatchcase(n, pattern)]
         if required and not hits:
             raise problem_error(problem, where, f"{pattern!r} matches no coordinate of the model ({', '.join(names)})")
-        out.update(hits)
-    for i, pattern in enumerate(problem.inverse.prescribed):
-        hits = [n for n in names if fnmatch.fnmatchcase(n, pattern)]
-        if not hits:
-            raise problem_error(problem, f"inverse.prescribed[{i}]", f"{pattern!r} matches no coordinate of the "
-                                f"model ({', '.join(names)})")
         out.update(hits)
     return out
 

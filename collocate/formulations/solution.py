@@ -158,15 +158,15 @@ class Solution:
         ``threshold_n`` (N) the analyses' event threshold."""
         side = self.setup.problem.affected_side
         pre = self.setup.knee_moments_pre
-        hs, to = pre["stance"]
-        first = lambda time, kam: float(time[mechanics.peak_samples(time, kam, hs, to)[0]])  # noqa: E731
-        values = lambda motion, t: _cues_or_none(self.model, motion, side, threshold_n, t)  # noqa: E731
-        design = values(self.motion(), first(self.times, self.knee_moments()["kam_post"]))
+        first_pre = pre["time"][mechanics.peak_samples(pre["time"], pre["kam"], *pre["stance"])[0]]
+
+        def values(motion, solution=None):
+            at = first_pre if solution is None else solution.times[solution.kam_peak_samples()[0]]
+            return _cues_or_none(self.model, motion, side, threshold_n, float(at))
+
         base = self.simulated_baseline
-        return cues.cue_table(values(measured, first(pre["time"], pre["kam"])),
-                              None if base is None else values(base.motion(), first(base.times,
-                                                                                    base.knee_moments()["kam_post"])),
-                              design or {})
+        return cues.cue_table(values(measured), None if base is None else values(base.motion(), base),
+                              values(self.motion(), self) or {})
 
     @property
     def mesh(self) -> np.ndarray:
@@ -183,6 +183,13 @@ class Solution:
         ground reactions."""
         return self._once("motion", lambda: mechanics.motion_from_states(
             self.model, self.times, self.q, self.u, self.setup.problem.affected_side, self.a, self.floor_velocity))
+
+    def trial_motion(self):
+        """The measured trial on the solution's times (filtered IK, the plates' reactions) as a Motion."""
+        problem = self.setup.problem
+        return self._once("trial_motion", lambda: trial_motion(self.model, self.setup.trial, self.times,
+                                                               problem.filter, problem.affected_side,
+                                                               belt_velocity=self.floor_velocity))
 
     def foot_reactions(self) -> dict:
         """Per foot: (force N, CoP m — nan while unloaded, free moment N·m) of the contact model, ground frame."""
@@ -417,9 +424,7 @@ def write_outputs(solution: Solution, out: Path) -> None:
         summary["outcome"]["vs_simulated"] = outcome(versus, summary["simulated_baseline"]["analysis"])
         summary["attribution"] = solution.attribution()
     summary["design_space"] = solution.setup.problem.design_space.summary(solution.setup.problem.bounds)
-    summary["cues"] = solution.cues(trial_motion(model, solution.setup.trial, solution.times,
-                                                 solution.setup.problem.filter, solution.setup.problem.affected_side,
-                                                 belt_velocity=solution.floor_velocity),
+    summary["cues"] = solution.cues(solution.trial_motion(),
                                     (summary["analysis"] or {}).get("event_threshold_n",
                                                                     solution.setup.problem.event_threshold_n))
     (out / "summary.json").write_text(json.dumps(summary, indent=2, default=float))
@@ -468,8 +473,7 @@ def write_reproduction(solution: Solution, out: Path) -> dict:
     (pre) vs the solution (post), or ``{"error": ...}`` when the window lacks a gait event it needs."""
     model, problem = solution.model, solution.setup.problem
     write_model_and_problem(out, model, problem)
-    pre = trial_motion(model, solution.setup.trial, solution.times, problem.filter, problem.affected_side,
-                       belt_velocity=solution.floor_velocity)
+    pre = solution.trial_motion()
     write_trial(out, model, pre)
     peaks = solution.peak_summary()
     return analysis_or_error(model, pre, solution.motion(), problem,

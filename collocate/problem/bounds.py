@@ -60,7 +60,7 @@ class CoordinateBound(PathBound):
     lower: float
     upper: float
     relative: bool = False
-    held: bool = False  # from the design space (collocate.problem.design_space), not from bounds:
+    held: bool = False  # set by the design space (collocate.problem.design_space), not by bounds.
 
     def coordinate_limits(self, model, q_ref, lower, upper):
         i = model.coordinate_index(self.coordinate)
