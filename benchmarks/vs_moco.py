@@ -160,7 +160,7 @@ def compare_one(name: str, scheme: str, workdir: Path, threads: int = 2, moco_he
                 moco_sparsity: str | None = None, kernels: str = "auto",
                 moco_mode: str = "explicit", moco_limit_s: float | None = None, moco_fd: str = "forward") -> dict:
     """Solve one trial and scheme on both sides; one table row."""
-    from collocate.analysis import mechanics
+    from collocate.gait import mechanics
     from collocate.api import build, solve
     from collocate.conventions import GRAVITY
     from collocate.formulations.transcription import compiled_family_kernels

@@ -3,7 +3,7 @@ side by side over the affected stance, with an optional reference design and a c
 formulation's design can be walked (docs/formulations.md).
 
 Each problem is built with :func:`collocate.formulations.build` and solved into ``DIR/<formulation>/`` (its native
-window); :mod:`collocate.analysis.compare` reads the folders back and writes ``DIR/compare.json`` and
+window); :mod:`collocate.reports.compare_page` reads the folders back and writes ``DIR/compare.json`` and
 ``DIR/compare.html``. ``inverse_realized`` tracks the inverse design with the collocation formulation: the
 collocation problem file with its trial replaced by the inverse solution (IK = its coordinates, GRF = its ground
 reactions), tracking only (no knee penalties, no KFM bound), over an explicit window from the affected heel strike
@@ -23,9 +23,9 @@ from pathlib import Path
 import numpy as np
 
 from . import formulations
-from .analysis import compare as cmp
-from .analysis import mechanics
-from .analysis.report import load_result
+from .reports import compare_page as cmp
+from .gait import mechanics
+from .reports.report import load_result
 from .data import Table, read_storage, write_storage
 from .errors import CollocateError, DataError, display_path
 from .formulations.collocation import DEFAULT_THREADS

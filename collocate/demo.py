@@ -39,7 +39,7 @@ from .conventions import GRAVITY
 from .data import Table, grf_table, write_external_loads, write_storage
 from .problem.goals import CoordinateTracking, Effort, Goal, GoalContext, TrackingGroup
 from .formulations.ipopt import run_ipopt
-from .analysis.mechanics import body_points, motion_from_states
+from .gait.mechanics import body_points, motion_from_states
 from .model.model import Model, load_model
 from .problem.file import load_problem
 from .formulations.schemes import TRAPEZOIDAL

@@ -1,4 +1,4 @@
-"""Post-hoc analyses (collocate.analysis) on constructed cases whose answers the tests work out themselves:
+"""Post-hoc analyses (collocate.gait) on constructed cases whose answers the tests work out themselves:
 hand arithmetic, or MuJoCo's own ``mj_kinematics`` (never the analysis code) for landmark positions."""
 
 from __future__ import annotations
@@ -10,8 +10,8 @@ import mujoco
 import numpy as np
 import pytest
 
-from collocate.analysis import summaries as A
-from collocate.analysis import mechanics as M
+from collocate.gait import summaries as A
+from collocate.gait import mechanics as M
 from collocate import load_model
 from collocate.data import FootReaction
 
@@ -32,7 +32,7 @@ def zero_g_model():
     return load_model(GAIT3D.read_text().replace('gravity="0 0 -9.80665"', 'gravity="0 0 0"'))
 
 
-# ---- construction helpers (independent of collocate.analysis) -------------------------------------------
+# ---- construction helpers (independent of collocate.gait) -------------------------------------------
 def _mj_posed(model, q_row):
     """MjData after mj_kinematics at one configuration, and the ground frame's rotation and origin (world)."""
     data = mujoco.MjData(model.mjmodel)
@@ -352,7 +352,7 @@ def walk_summaries(model):
 
 
 def test_each_figure_is_a_png(walk_summaries, tmp_path):
-    from collocate.analysis import figures as F
+    from collocate.reports import figures as F
 
     percent = np.linspace(0, 100, 101)
     hump = np.sin(np.pi * percent / 100) ** 2

@@ -11,7 +11,7 @@ from pathlib import Path
 
 import pytest
 
-from collocate.analysis.compare import read_reference, reference_stance
+from collocate.reports.compare_page import read_reference, reference_stance
 from collocate.cli import main
 from collocate.compare import load_compared
 from collocate.data import load_trial

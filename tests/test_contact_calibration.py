@@ -11,7 +11,7 @@ import mujoco
 import numpy as np
 import pytest
 
-from collocate.analysis.trust import calibration_limit_warnings
+from collocate.gait.trust import calibration_limit_warnings
 from collocate.model.contact_calibration import (MAX_HORIZONTAL_OFFSET_M, MAX_VERTICAL_OFFSET_M, fit_sphere_offsets,
                                                  leg_coordinates, with_sphere_offsets)
 from collocate.errors import ModelError

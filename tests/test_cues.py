@@ -1,4 +1,4 @@
-"""Cues and the KAM attribution (collocate.analysis.cues) on synthetic poses of gait3d whose answer is known:
+"""Cues and the KAM attribution (collocate.gait.cues) on synthetic poses of gait3d whose answer is known:
 the lever and force are moved one way at a time by forward kinematics (MuJoCo's), and the attribution must put the
 change where the move was."""
 
@@ -11,8 +11,8 @@ import pytest
 from scipy.optimize import brentq
 
 from collocate import load_model
-from collocate.analysis import cues as C
-from collocate.analysis.mechanics import body_frames
+from collocate.gait import cues as C
+from collocate.gait.mechanics import body_frames
 
 from .conftest import MODELS
 

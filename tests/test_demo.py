@@ -27,7 +27,7 @@ import pytest
 from collocate import demo
 from collocate.data import load_trial, read_storage
 from collocate.problem.file import load_problem
-from collocate.reference import trial_inverse_dynamics
+from collocate.gait.reference import trial_inverse_dynamics
 from collocate.conventions import GRAVITY
 
 SHARED = (Path(__file__).resolve().parents[2] / "shared").as_posix()

@@ -9,7 +9,7 @@ import math
 import numpy as np
 import pytest
 
-from collocate.analysis import trust
+from collocate.gait import trust
 from collocate.errors import ProblemError
 from collocate.problem.description import simulated_baseline_problem
 from collocate.problem.file import load_problem, resolve

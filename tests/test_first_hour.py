@@ -14,7 +14,7 @@ import casadi as ca
 import numpy as np
 import pytest
 
-from collocate.analysis import figures, report
+from collocate.reports import figures, report
 from collocate.cli import main
 from collocate.data import DataWarning, load_trial, read_storage
 from collocate.errors import ProblemError

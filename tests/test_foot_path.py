@@ -1,4 +1,4 @@
-"""The foot-path goal (collocate.problem.goals.FootPath) and its offsets (collocate.problem.foot_path): the
+"""The foot-path goal (collocate.problem.goals.FootPath) and its offsets (collocate.gait.foot_path): the
 integrand's forward kinematics against MuJoCo's mj_kinematics, the offset fit against the analysis module's foot
 progression angle on real toe-out trials and against a moved copy of a trial, and the must-show: a +15° toe-out
 target on OpenCap subject 4 walking1 changes the solution's foot progression angle (measured by the analysis
@@ -14,7 +14,7 @@ import mujoco
 import numpy as np
 import pytest
 
-from collocate.analysis.summaries import foot_progression_angle
+from collocate.gait.summaries import foot_progression_angle
 from collocate.api import solve
 from collocate.conventions import FOOT_BODY
 from collocate.data import Table
@@ -22,9 +22,9 @@ from collocate.errors import ProblemError
 from collocate.model import load_model
 from collocate.problem import load_problem
 from collocate.problem.file import load_problem_model, load_problem_trial, window_times
-from collocate.problem.foot_path import FootOffsets, fit_offsets, shifted_path, stance_in, vertical_rotation
+from collocate.gait.foot_path import FootOffsets, fit_offsets, shifted_path, stance_in, vertical_rotation
 from collocate.problem.goals import FOOT_PATH_VALUES, FootPath, Point
-from collocate.reference import trial_motion
+from collocate.gait.reference import trial_motion
 
 from .conftest import ROOT
 
@@ -168,7 +168,7 @@ def test_loaded_mask_reads_the_problems_event_threshold(subject4, shared_data):
     from types import SimpleNamespace
 
     from collocate.data import read_storage
-    from collocate.reference import trial_kinematics
+    from collocate.gait.reference import trial_kinematics
 
     problem, model = subject4
     trial = load_problem_trial(problem)
@@ -197,7 +197,7 @@ def test_fitted_offsets_read_the_problems_filter(subject4, shared_data):
 
     from collocate.data import load_trial
     from collocate.data.processing import FilterSpec
-    from collocate.reference import trial_kinematics
+    from collocate.gait.reference import trial_kinematics
 
     problem, model = subject4
     assert problem.filter.cutoff_hz == 10.0

@@ -12,7 +12,7 @@ import mujoco
 import numpy as np
 import pytest
 
-from collocate.analysis.mechanics import motion_from_states
+from collocate.gait.mechanics import motion_from_states
 from collocate.api import solve
 from collocate.data import read_storage
 from collocate.model import load_model

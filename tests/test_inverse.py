@@ -10,7 +10,7 @@ import mujoco
 import numpy as np
 import pytest
 
-from collocate.analysis import mechanics
+from collocate.gait import mechanics
 from collocate.errors import ProblemError
 from collocate.formulations import inverse
 from collocate.formulations.fourier import PolynomialFourier
@@ -193,7 +193,7 @@ def test_supermodel_walk_without_the_foot_path_term(set_1):
 
 
 def test_outputs_are_a_solve_folder_and_report_reads_them(set_1, tmp_path):
-    from collocate.analysis.report import load_result
+    from collocate.reports.report import load_result
     set_1.write(tmp_path)
     summary = json.loads((tmp_path / "summary.json").read_text())
     for key in ("status", "kam_peaks_nm", "kfm_peaks_nm", "paper_outcome", "analysis", "outcome", "fit_rms",

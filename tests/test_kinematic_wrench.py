@@ -9,10 +9,10 @@ import numpy as np
 import pytest
 
 from collocate import build
-from collocate.analysis.mechanics import balancing_wrenches
-from collocate.analysis.trust import kinematic_moment_warnings
+from collocate.gait.mechanics import balancing_wrenches
+from collocate.gait.trust import kinematic_moment_warnings
 from collocate.problem.file import load_problem, load_problem_model, load_problem_trial
-from collocate.reference import measured_wrenches, trial_kinematics
+from collocate.gait.reference import measured_wrenches, trial_kinematics
 
 from .conftest import ROOT
 

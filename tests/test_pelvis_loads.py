@@ -11,12 +11,12 @@ import numpy as np
 import pytest
 
 from collocate.api import solve
-from collocate.analysis.consistency import residuals
+from collocate.formulations.consistency import residuals
 from collocate.errors import ProblemError
 from collocate.formulations import inverse
 from collocate.formulations.collocation import _pelvis_loads
 from collocate.problem.file import load_problem
-from collocate.reference import trial_kinematics
+from collocate.gait.reference import trial_kinematics
 
 from .conftest import ROOT
 from .newton_oracle import lacking_force

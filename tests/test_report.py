@@ -220,8 +220,8 @@ def test_self_contained_without_machine_paths(report, solved):
 
 def test_stick_figure_fallback_without_opengl(solved, monkeypatch):
     """With no usable OpenGL backend the animation falls back to matplotlib and says why."""
-    from collocate.analysis.animation import animate
-    from collocate.analysis.report import load_result
+    from collocate.reports.animation import animate
+    from collocate.reports.report import load_result
 
     monkeypatch.setenv("MUJOCO_GL", "no-such-backend")
     result = load_result(solved[0])
@@ -249,7 +249,7 @@ def test_a_loaded_frame_without_cop_reads_back_as_nan(tmp_path):
     """grf_table writes an undefined CoP as 0; a loaded frame whose source gave no CoP (plates define it above their
     own load threshold) must read back as nan, not as the ground origin (it put the CoP 0.7 m from the foot)."""
     from collocate import load_model
-    from collocate.analysis.report import motion_from_files
+    from collocate.reports.report import motion_from_files
     from collocate.data import grf_table, write_storage
     from collocate.formulations.solution import write_states
 

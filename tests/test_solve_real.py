@@ -11,13 +11,13 @@ import json
 import numpy as np
 import pytest
 
-from collocate.analysis import mechanics
+from collocate.gait import mechanics
 from collocate.api import solve
 from collocate.formulations.collocation import build
 from collocate.data import read_storage
 from collocate.model import load_model
 from collocate.problem.file import load_problem
-from collocate.reference import trial_kinematics
+from collocate.gait.reference import trial_kinematics
 
 from .conftest import ROOT
 from .newton_oracle import lacking_force

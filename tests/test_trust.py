@@ -1,4 +1,4 @@
-"""The result warnings of collocate.analysis.trust that need no solve (issue 18 item 4; the others are tested
+"""The result warnings of collocate.gait.trust that need no solve (issue 18 item 4; the others are tested
 where their data are: tests/test_goals.py, tests/test_contact_calibration.py, tests/test_first_hour.py)."""
 
 from __future__ import annotations
@@ -7,8 +7,8 @@ import types
 
 import numpy as np
 
-from collocate.analysis.mechanics import peak_phases
-from collocate.analysis.trust import peak_phase_warnings, unfinished_baseline_warnings, untracked_change_warnings
+from collocate.gait.mechanics import peak_phases
+from collocate.gait.trust import peak_phase_warnings, unfinished_baseline_warnings, untracked_change_warnings
 
 NAMES = ["hip_flexion_r", "knee_angle_r", "knee_adduction_r", "ankle_angle_r"]
 MEASURED = ["hip_flexion_r", "knee_angle_r", "ankle_angle_r"]  # the IK has no knee adduction

@@ -32,13 +32,13 @@ from sklearn.exceptions import ConvergenceWarning
 from sklearn.gaussian_process import GaussianProcessRegressor
 from sklearn.gaussian_process.kernels import ConstantKernel, Matern, WhiteKernel
 
-from ..analysis.mechanics import peak_phases, peaks
-from ..analysis.trust import peak_phase_warnings
+from ..gait.mechanics import peak_phases, peaks
+from ..gait.trust import peak_phase_warnings
 from ..errors import CollocateError, display_path
 from ..problem.file import load_problem_model, load_problem_trial, window_times
-from ..problem.foot_path import stance_in
+from ..gait.foot_path import stance_in
 from ..problem.goals import FOOT_PATH_OFFSET_KEYS
-from ..reference import trial_knee_moments
+from ..gait.reference import trial_knee_moments
 from ..study import Study, run_study
 from ..study.file import Job, keyed_jobs, problem_name
 from .file import Calibration, Pair
@@ -343,7 +343,7 @@ def pair_entry(pair: Pair, measured: Measured, natural: Measured, record: dict) 
     """A pair's entry of calibration.json (issue 20's keys, the naive prediction beside; a change prediction's
     two solves' own peaks as ``kam_peaks_nm.simulated`` and ``.baseline``). ``kam_peak_phases_pct_stance`` says
     where in the stance the measured modified trial's peaks and the inner solve's lie, and ``warnings`` when they
-    are more than :data:`~collocate.analysis.trust.PEAK_PHASE_WARN_PCT` apart: the predicted peak is then
+    are more than :data:`~collocate.gait.trust.PEAK_PHASE_WARN_PCT` apart: the predicted peak is then
     another event of the stance than the one it predicts."""
     predicted, phases = record["predicted_nm"], record.get("phases_pct")
     peaks_nm = {"measured": measured.peaks_nm, "predicted": predicted,

@@ -10,8 +10,8 @@ from pathlib import Path
 
 import numpy as np
 
-from ..analysis import figures
-from ..analysis.report import STYLE, image
+from ..reports import figures
+from ..reports.report import STYLE, image
 from ..data import read_storage
 from .method import result_entries
 

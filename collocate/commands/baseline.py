@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import warnings
 
-from ..analysis.baseline import (FilterSpec, baseline_inverse_dynamics, load_baseline_model, parse_belt_velocity,
+from ..gait.baseline import (FilterSpec, baseline_inverse_dynamics, load_baseline_model, parse_belt_velocity,
                                  stance_lines, write_outputs)
 from ..data import DataWarning, load_trial
 from ..data.processing import DEFAULT_CUTOFF_HZ, DEFAULT_ORDER

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from ..analysis.report import write_reports
+from ..reports.report import write_reports
 
 
 def add_arguments(parser):

@@ -24,9 +24,9 @@ from pathlib import Path
 
 import numpy as np
 
-from ..analysis import mechanics, trust
+from ..gait import mechanics, trust
 from ..problem.bounds import BoundContext
-from ..analysis.consistency import describe_trial_residuals, trial_residuals
+from .consistency import describe_trial_residuals, trial_residuals
 from ..model.contact_calibration import fit_sphere_offsets, with_sphere_offsets
 from ..conventions import GRAVITY, PELVIS_ROTATIONS, PELVIS_TRANSLATIONS
 from ..data import DataWarning
@@ -38,7 +38,7 @@ from ..problem.description import Problem, without_knee_penalties
 from ..problem.file import (check_against_trial, load_problem_model, load_problem_trial, problem_error, resolve,
                             transient_warnings)
 from .profile import build_profile, format_profile
-from ..reference import (kinematic_knee_moments, measured_foot_cops, measured_foot_forces, mid_single_support,
+from ..gait.reference import (kinematic_knee_moments, measured_foot_cops, measured_foot_forces, mid_single_support,
                          trial_excitations, trial_inverse_dynamics, trial_kinematics, trial_knee_moments,
                          trial_motion, trial_pelvis_loads)
 from .schemes import HERMITE_SIMPSON, TRAPEZOIDAL, HermiteSimpson, midpoint_states, scheme

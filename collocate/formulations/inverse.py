@@ -30,18 +30,18 @@ import casadi as ca
 import numpy as np
 from scipy.optimize import least_squares
 
-from ..analysis import mechanics
-from ..analysis.consistency import trial_residuals
+from ..gait import mechanics
+from .consistency import trial_residuals
 from ..conventions import GRAVITY, PELVIS_ROTATIONS, PELVIS_TRANSLATIONS, SIDE_SUFFIX, SIDES
 from ..data.trial import FootReaction
 from ..model.kernels import compiled
 from ..model.model import Model
 from ..problem.description import Problem, problem_hash
 from ..problem.file import load_problem_model, load_problem_trial, problem_error, resolve
-from ..problem.foot_path import direction_of, shifted_path
+from ..gait.foot_path import direction_of, shifted_path
 from ..problem.goals import FootPath, TorqueTracking
 from ..problem.inverse import WEIGHT_KEYS
-from ..reference import trial_kinematics, trial_knee_moments, trial_reactions
+from ..gait.reference import trial_kinematics, trial_knee_moments, trial_reactions
 from .collocation import walking_surface_velocity
 from .fourier import PolynomialFourier
 from .least_squares import levenberg_marquardt

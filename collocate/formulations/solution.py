@@ -24,13 +24,13 @@ import mujoco
 import numpy as np
 
 from .. import __version__
-from ..analysis import cues, mechanics, summaries, trust
-from ..analysis.consistency import consistency_check
+from ..gait import cues, mechanics, summaries, trust
+from .consistency import consistency_check
 from ..conventions import COP_MIN_LOAD_N, GRAVITY
 from ..data import Table, grf_table, write_external_loads, write_storage
 from ..errors import CollocateError
 from ..problem.description import problem_hash, problem_to_dict
-from ..reference import trial_knee_moments, trial_motion
+from ..gait.reference import trial_knee_moments, trial_motion
 
 MESH_LABEL = "mesh"
 
@@ -97,7 +97,7 @@ class Solution:
         data, filter transient, contact calibration at its limits), then the result's (stance-foot GRF or CoP far
         from the plates, the largest change in a coordinate the IK lacks, a simulated baseline that did not converge,
         a simulated knee-moment peak at another phase of the stance than the trial's;
-        :mod:`collocate.analysis.trust`)."""
+        :mod:`collocate.gait.trust`)."""
         return list(self.setup.warnings) + self._once("result_warnings", self._result_warnings)
 
     def _result_warnings(self) -> list:
@@ -128,7 +128,7 @@ class Solution:
 
     def attribution(self) -> list | None:
         """Where the KAM peaks' change against the simulated baseline comes from
-        (:func:`collocate.analysis.cues.kam_attribution`; ``summary.json["attribution"]``); None without a
+        (:func:`collocate.gait.cues.kam_attribution`; ``summary.json["attribution"]``); None without a
         simulated baseline."""
         return self._once("attribution", self._attribution_or_none)
 
@@ -153,7 +153,7 @@ class Solution:
             return None
 
     def cues(self, measured, threshold_n: float) -> dict:
-        """``summary.json["cues"]`` (:func:`collocate.analysis.cues.cue_table`): the cues of the measured trial
+        """``summary.json["cues"]`` (:func:`collocate.gait.cues.cue_table`): the cues of the measured trial
         (``measured``, a Motion on the solution's times), the simulated baseline and the design, with
         ``threshold_n`` (N) the analyses' event threshold."""
         side = self.setup.problem.affected_side
@@ -179,7 +179,7 @@ class Solution:
         return self.transcription.ocp.floor_velocity
 
     def motion(self):
-        """The solution as an :class:`~collocate.analysis.mechanics.Motion` with the contact model's
+        """The solution as an :class:`~collocate.gait.mechanics.Motion` with the contact model's
         ground reactions."""
         return self._once("motion", lambda: mechanics.motion_from_states(
             self.model, self.times, self.q, self.u, self.setup.problem.affected_side, self.a, self.floor_velocity))
@@ -301,7 +301,7 @@ class Solution:
 
 
 def _cues_or_none(model, motion, side: str, threshold_n: float, first_peak_s: float) -> dict | None:
-    """:func:`collocate.analysis.cues.cue_values`, or None when the motion lacks a gait event a cue needs."""
+    """:func:`collocate.gait.cues.cue_values`, or None when the motion lacks a gait event a cue needs."""
     try:
         return cues.cue_values(model, motion, side, threshold_n, first_peak_s)
     except CollocateError:
@@ -469,7 +469,7 @@ def write_model_and_problem(out: Path, model, problem) -> None:
 def write_reproduction(solution: Solution, out: Path) -> dict:
     """Write what reproduces the solve's analyses without the problem file: ``model.xml`` (the MJCF),
     ``problem.json`` (:func:`~collocate.problem.problem_to_dict`), and the trial over the window on the solution's
-    times (``trial_states.sto``, ``trial_grf.mot``); return :func:`collocate.analysis.summaries.summarize` of the trial
+    times (``trial_states.sto``, ``trial_grf.mot``); return :func:`collocate.gait.summaries.summarize` of the trial
     (pre) vs the solution (post), or ``{"error": ...}`` when the window lacks a gait event it needs."""
     model, problem = solution.model, solution.setup.problem
     write_model_and_problem(out, model, problem)
@@ -491,7 +491,7 @@ def analysis_or_error(model, pre, post, problem, pre_peaks_nm: dict | None = Non
 def outcome(peaks: dict, analysis: dict) -> dict:
     """Paper 004's whole outcome of a design against one reference: ``peaks`` with ``kam_peaks_nm`` and
     ``kfm_peaks_nm`` as ``{"pre": reference [first, second], "post": design}`` (N·m), ``analysis`` the
-    :func:`collocate.analysis.summaries.summarize` of reference (pre) → design (post). ``kam_reduction_pct`` per
+    :func:`collocate.gait.summaries.summarize` of reference (pre) → design (post). ``kam_reduction_pct`` per
     peak (paper: ≥ 80), ``kfm_change_pct`` (paper: ≤ +5), ``step_width_change_m``, ``lever_arm_change_pct`` of the
     frontal |lever arm| (paper: ≤ −30), ``met``: both KAM peaks lower and both KFM peaks within +5 %."""
     kam, kfm = peaks["kam_peaks_nm"], peaks["kfm_peaks_nm"]

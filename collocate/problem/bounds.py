@@ -18,7 +18,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..conventions import SIDE_SUFFIX
-from ..analysis.mechanics import coordinate_sign
+from ..gait.mechanics import coordinate_sign
 
 #: excitation: the KFM ceiling is tightened by this much so that Ipopt's bound relaxation (bound_relax_factor
 #: 1e-8) cannot put the moment above the limit (it did by 2e-6 N·m without it)

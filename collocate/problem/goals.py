@@ -27,8 +27,8 @@ import numpy as np
 from ..conventions import COP_MIN_LOAD_N, DEFAULT_EVENT_THRESHOLD_N, FOOT_BODY, GRAVITY, VERTICAL_AXIS
 from ..data import load_trial, parse_mapping
 from ..data.processing import FilterSpec
-from ..reference import trial_excitations
-from .foot_path import FootOffsets, direction_of, fit_offsets, foot_frames, loaded_side, shifted_path, stance_in
+from ..gait.reference import trial_excitations
+from ..gait.foot_path import FootOffsets, direction_of, fit_offsets, foot_frames, loaded_side, shifted_path, stance_in
 
 
 @dataclass(frozen=True)
@@ -543,7 +543,7 @@ FOOT_PATH_VALUES = 13  # per foot: target origin (3, m), target rotation (9, row
 class FootPath(Goal):
     """weight·Σ_feet ρ·(|p − p*|² + ½‖R − R*‖²_F) (m² + rad²): each foot segment's (``calcn``) origin p and
     orientation R in the ground frame, from the model's forward kinematics, toward the trial's own foot path moved
-    by constant offsets (:mod:`collocate.problem.foot_path`), where the trial's foot is loaded (ρ = 1 where its
+    by constant offsets (:mod:`collocate.gait.foot_path`), where the trial's foot is loaded (ρ = 1 where its
     measured vertical force exceeds the event threshold, ``trial.event_threshold_n``, else 0).
     ½‖R − R*‖²_F = 2(1 − cos θ) ≈ θ² for a rotation θ between them. The offsets are given (``offsets``) or fitted
     to another trial (``offsets_from``: its IK, GRF and channel mapping; least squares over the affected stance, the

@@ -11,8 +11,8 @@ import html
 import json
 from pathlib import Path
 
-from ..analysis import figures
-from ..analysis.report import STYLE, image
+from ..reports import figures
+from ..reports.report import STYLE, image
 from .summary import design_label, get, load_summaries, participant_summaries
 
 REFERENCE = "vs_simulated"  # the reduction a trade-off shows (falls back to vs_measured without a baseline)

@@ -18,7 +18,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..analysis.summaries import consistent_critical_coordinates
+from ..gait.summaries import consistent_critical_coordinates
 
 CONSISTENT_FRACTION = 0.8
 MOST_TRIALS = 5  # paper 004: the five trials with the highest KAM

@@ -4,9 +4,9 @@ translations — or offsets fitted by least squares to another trial's foot path
 
 Frames and units: OpenSim ground frame (Y up), m, rad inside; offsets in deg and m. ``d`` is the horizontal
 direction of progression; ``lateral`` = ±(d × up), pointing away from the body's midline for each foot
-(:func:`collocate.analysis.mechanics.lateral_direction`). A positive heading turns the foot's toes lateral
+(:func:`collocate.gait.mechanics.lateral_direction`). A positive heading turns the foot's toes lateral
 (toe-out) for either foot, as the foot progression angle counts it
-(:func:`collocate.analysis.summaries.foot_progression_angle`); a positive medio-lateral offset moves a foot
+(:func:`collocate.gait.summaries.foot_progression_angle`); a positive medio-lateral offset moves a foot
 lateral (wider stance), a positive antero-posterior offset forward along d.
 """
 
@@ -17,12 +17,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..analysis.mechanics import (Motion, body_frames, horizontal, lateral_direction, progression_direction,
+from .mechanics import (Motion, body_frames, horizontal, lateral_direction, progression_direction,
                                   side_sign)
 from ..conventions import DEFAULT_EVENT_THRESHOLD_N, FOOT_BODY, UP
 from ..data.processing import FilterSpec
 from ..errors import DataError
-from ..reference import trial_kinematics, trial_reactions
+from .reference import trial_kinematics, trial_reactions
 
 STANCE_SAMPLES = 51  # samples of a stance when offsets are fitted (0–100 % stance)
 

@@ -113,7 +113,7 @@ def peak_phase_warnings(phases: dict, post: str = "the simulated", pre: str = "t
 
 def design_space_warnings(names, change_deg, attribution, held, knee_alignment, mode: str) -> list[str]:
     """A design that leans on what no gait retraining teaches: its largest KAM source (``attribution``,
-    :func:`collocate.analysis.cues.kam_attribution`) is the knee's alignment; its largest mean change against the
+    :func:`collocate.gait.cues.kam_attribution`) is the knee's alignment; its largest mean change against the
     simulated baseline (``change_deg`` per coordinate of ``names``, deg) is in a held coordinate (``held``) or the
     knee's alignment (``knee_alignment``, the affected knee's coordinates); or the design space frees the knee's
     alignment (``mode`` = ``design_space.knee_alignment``) and the design changes it."""

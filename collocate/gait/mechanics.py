@@ -3,7 +3,7 @@ landmarks, the walking surface and the direction of progression, knee moments an
 
 Everything works on a :class:`Motion`: time (s), coordinates q (rad / m) by name, and per-foot ground reactions
 (force N, centre of pressure m — nan while unloaded, free moment N·m), all in the OpenSim **ground** frame
-(Y up, X forward, Z right). Build one from a trial (:func:`collocate.reference.trial_motion`) or from simulated
+(Y up, X forward, Z right). Build one from a trial (:func:`collocate.gait.reference.trial_motion`) or from simulated
 states and the contact model (:func:`motion_from_states`); the functions take a :class:`~collocate.model.Model`
 and a Motion and never ask where it came from.
 

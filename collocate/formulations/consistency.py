@@ -14,7 +14,7 @@ import mujoco
 import numpy as np
 
 from ..conventions import PELVIS_ROTATIONS, PELVIS_TRANSLATIONS
-from ..formulations.schemes import midpoint_states
+from .schemes import midpoint_states
 
 
 def residuals(model, q, u, a, e, floor_velocity=None) -> np.ndarray:

@@ -2,9 +2,9 @@
 
 A page holds the headline numbers, tables of the knee-moment peaks, step parameters, foot progression angle and
 GRF lever arms (one row per trial plus the participant mean ± SD of
-:func:`collocate.analysis.summaries.participant_table`), the consistent critical coordinates, the figures of
-:mod:`collocate.analysis.figures` (PNG), the pre-vs-post animation of
-:mod:`collocate.analysis.animation` (GIF), the resolved problem file, solver statistics and the ``mj_inverse``
+:func:`collocate.gait.summaries.participant_table`), the consistent critical coordinates, the figures of
+:mod:`collocate.reports.figures` (PNG), the pre-vs-post animation of
+:mod:`collocate.reports.animation` (GIF), the resolved problem file, solver statistics and the ``mj_inverse``
 consistency check. Every image is embedded as a ``data:`` URI; the page names output folders by their base name
 only (no machine paths). Every number taken from ``summary.json`` sits in an element with ``data-key`` (its
 dotted key), ``data-unit`` (as displayed: values of ``*_m`` keys are shown in cm) and, for participant
@@ -22,8 +22,9 @@ from pathlib import Path
 
 import numpy as np
 
-from . import figures, mechanics, summaries
-from .cues import describe_sources
+from ..gait import mechanics, summaries
+from . import figures
+from ..gait.cues import describe_sources
 from .animation import animate
 from ..conventions import SIDES
 from ..data import FootReaction, read_storage
@@ -79,7 +80,7 @@ def _need(folder: Path, name: str) -> Path:
 
 
 def motion_from_files(model, states_path: Path, grf_path: Path, side: str, belt=None) -> mechanics.Motion:
-    """A :class:`~collocate.analysis.mechanics.Motion` from a states file (``<coordinate>``, ``<coordinate>_speed``,
+    """A :class:`~collocate.gait.mechanics.Motion` from a states file (``<coordinate>``, ``<coordinate>_speed``,
     rad/m) and a ``ground_force_{r,l}_*`` GRF file (CoP written as 0 while unloaded is read back as nan)."""
     states, grf = read_storage(states_path), read_storage(grf_path)
     names = list(model.coordinate_names)

@@ -3,12 +3,12 @@
 The trial's kinematics (filtered, splined) and its measured ground reactions (force at the centre of pressure
 plus free moment, on each foot's ``calcn_*`` body, ground frame) give every generalized force of the model
 (N·m for hinges, N for slides) at the IK file's own samples, and from them the external knee adduction and
-flexion moments of both legs (:mod:`collocate.analysis.mechanics`) with their first and second peaks in each complete
+flexion moments of both legs (:mod:`collocate.gait.mechanics`) with their first and second peaks in each complete
 stance.
 
 Filtering: a :class:`~collocate.data.processing.FilterSpec`, as problem files give it (``kind="solver"``, the
 default) or OpenSim's inverse dynamics tool's (``kind="opensim"``), for comparisons with ID files OpenSim wrote.
-The kinematics, ground reactions and knee moments come from :mod:`collocate.reference`, as in a solve.
+The kinematics, ground reactions and knee moments come from :mod:`collocate.gait.reference`, as in a solve.
 """
 
 from __future__ import annotations
@@ -28,7 +28,7 @@ from ..data.processing import FilterSpec
 from ..errors import DataError, ModelError
 from ..model.model import Model, load_model
 from ..osim.importer import import_osim
-from ..reference import trial_inverse_dynamics, trial_motion
+from .reference import trial_inverse_dynamics, trial_motion
 
 
 @dataclass

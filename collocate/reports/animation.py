@@ -4,7 +4,7 @@ Two renderers draw the same frames (docs/report.md):
 
 * ``"mujoco"``: MuJoCo's offscreen renderer (the model's own capsules and contact spheres; pre translucent
   blue, post orange, the floor grey). OpenGL contexts can crash a process, so the frames are rendered in a
-  child process (``python -m collocate.analysis.animation SPEC OUT``) with ``MUJOCO_GL=egl`` unless
+  child process (``python -m collocate.reports.animation SPEC OUT``) with ``MUJOCO_GL=egl`` unless
   ``MUJOCO_GL`` is set.
 * ``"matplotlib"``: a stick figure (each body origin joined to its parent's) drawn with matplotlib, for machines
   where no OpenGL context can be made.
@@ -30,7 +30,7 @@ import numpy as np
 from PIL import Image, ImageDraw
 
 from .figures import COLOURS, style
-from .mechanics import body_frames, body_points
+from ..gait.mechanics import body_frames, body_points
 
 FRAMES = 48  # frames of one animation (≤ 60)
 PANEL = (240, 270)  # (width, height) px of one view; two views side by side → 480 × 270 px
@@ -134,7 +134,7 @@ def render_mujoco(spec: dict, timeout_s: float = 300.0) -> tuple[list, str]:
         spec_path, out_path = os.path.join(tmp, "spec.npz"), os.path.join(tmp, "frames.npz")
         np.savez(spec_path, **{k: np.asarray(v) for k, v in spec.items()})
         try:
-            done = subprocess.run([sys.executable, "-m", "collocate.analysis.animation", spec_path, out_path], env=env,
+            done = subprocess.run([sys.executable, "-m", "collocate.reports.animation", spec_path, out_path], env=env,
                                   capture_output=True, text=True, timeout=timeout_s)
         except subprocess.TimeoutExpired:
             raise RuntimeError(f"MuJoCo rendering took longer than {timeout_s:g} s") from None
@@ -285,7 +285,7 @@ def to_gif(images: list, frame_ms: int) -> bytes:
 
 
 def animate(model, pre, post, side: str, renderer: str = "auto", frames: int = FRAMES) -> Animation:
-    """Animated GIF of ``pre`` and ``post`` (:class:`~collocate.analysis.mechanics.Motion`) overlaid, sagittal |
+    """Animated GIF of ``pre`` and ``post`` (:class:`~collocate.gait.mechanics.Motion`) overlaid, sagittal |
     frontal, with each foot's GRF arrow. ``renderer``: "auto" (MuJoCo, else the matplotlib stick figure), "mujoco"
     (raise RuntimeError when it cannot render) or "matplotlib"."""
     if renderer not in ("auto", "mujoco", "matplotlib"):
@@ -313,7 +313,7 @@ def animate(model, pre, post, side: str, renderer: str = "auto", frames: int = F
 
 
 def _main(argv) -> int:
-    """``python -m collocate.analysis.animation SPEC.npz OUT.npz``: render the MuJoCo frames of a spec."""
+    """``python -m collocate.reports.animation SPEC.npz OUT.npz``: render the MuJoCo frames of a spec."""
     spec_path, out_path = argv
     with np.load(spec_path, allow_pickle=False) as saved:
         spec = {k: saved[k] for k in saved.files}

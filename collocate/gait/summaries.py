@@ -1,8 +1,8 @@
 """Post-hoc gait analyses (docs/method.md §3, defined in docs/analysis.md), the same code for a trial and a
 solution: peak changes, critical coordinates, step parameters, foot progression angle, GRF lever arms, and the
 summaries of one trial and of a participant. The mechanics they stand on (the
-:class:`~collocate.analysis.mechanics.Motion`, events, landmarks, knee moments) are in
-:mod:`collocate.analysis.mechanics`. Frames and units as there: OpenSim ground frame, rad / m, N, N·m.
+:class:`~collocate.gait.mechanics.Motion`, events, landmarks, knee moments) are in
+:mod:`collocate.gait.mechanics`. Frames and units as there: OpenSim ground frame, rad / m, N, N·m.
 """
 
 from __future__ import annotations

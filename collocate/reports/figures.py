@@ -1,7 +1,7 @@
 """Publication figures of the post-hoc analyses (matplotlib, Agg backend), one style for all.
 
 Every function returns a :class:`matplotlib.figure.Figure`; :func:`to_png` gives its PNG bytes and :func:`save`
-writes it. Inputs are the plain outputs of :mod:`collocate.analysis` (curves over % stance, ``summarize``
+writes it. Inputs are the plain outputs of :mod:`collocate.gait` (curves over % stance, ``summarize``
 dicts), so the figures never recompute an analysis. Pre (experiment) is drawn grey-blue, post (simulation)
 orange; one thin line per trial, the participant mean as a thick line with a ± SD band.
 """
@@ -63,7 +63,7 @@ def _curve_panel(ax, percent, curves: dict, ylabel: str, title: str):
 
 def knee_moments_figure(percent, kam: dict, kfm: dict, unit: str = "N·m"):
     """External KAM and KFM against % stance. ``kam``/``kfm``: ``{"pre": [curve, ...], "post": [curve, ...]}``,
-    one curve per trial on ``percent`` (0–100, e.g. from :func:`collocate.analysis.summaries.over_stance`); ``unit`` of
+    one curve per trial on ``percent`` (0–100, e.g. from :func:`collocate.gait.summaries.over_stance`); ``unit`` of
     the curves (N·m, %BW·Ht or N·m/kg). Positive = varus (KAM), flexion (KFM)."""
     with style():
         fig, axes = plt.subplots(1, 2, figsize=(7.0, 2.8), sharex=True)
@@ -129,7 +129,7 @@ def _panels(panels, summaries, ncols: int, width: float):
 
 def step_parameters_figure(summaries):
     """Step length (cm), step width (cm), step time (s) and foot progression angle (deg), pre vs post, one
-    point per trial of :func:`collocate.analysis.summaries.summarize` and the mean ± SD."""
+    point per trial of :func:`collocate.gait.summaries.summarize` and the mean ± SD."""
     panels = [(lambda s, p: 100 * s["step"][p]["step_length_m"], "step length (cm)", "Step length"),
               (lambda s, p: 100 * s["step"][p]["step_width_m"], "step width (cm)", "Step width"),
               (lambda s, p: s["step"][p]["step_time_s"], "step time (s)", "Step time"),

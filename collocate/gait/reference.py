@@ -1,4 +1,4 @@
-"""The trial as a reference for a model: filtered kinematics, the :class:`~collocate.analysis.mechanics.Motion`, the
+"""The trial as a reference for a model: filtered kinematics, the :class:`~collocate.gait.mechanics.Motion`, the
 measured wrenches, the trial's inverse dynamics and its knee moments — one function each, for every caller (the
 collocation formulation, its solution, the baseline, the report, the demo).
 
@@ -13,12 +13,12 @@ import dataclasses
 
 import numpy as np
 
-from .conventions import FOOT_BODY, PELVIS_ROTATIONS, PELVIS_TRANSLATIONS, SIDES, VERTICAL_AXIS, other_side
-from .data import Table
-from .data import processing as proc
-from .data.processing import FilterSpec
-from .analysis.mechanics import Motion, balancing_wrenches, foot_wrenches, knee_moments_of
-from .model.model import Model
+from ..conventions import FOOT_BODY, PELVIS_ROTATIONS, PELVIS_TRANSLATIONS, SIDES, VERTICAL_AXIS, other_side
+from ..data import Table
+from ..data import processing as proc
+from ..data.processing import FilterSpec
+from .mechanics import Motion, balancing_wrenches, foot_wrenches, knee_moments_of
+from ..model.model import Model
 
 
 def opensim_prefiltered(trial, cutoff_hz: float):
@@ -51,7 +51,7 @@ def trial_reactions(trial, times) -> dict:
 
 def trial_motion(model: Model, trial, times, spec: FilterSpec = FilterSpec(), side: str = "right",
                  belt_velocity=None) -> Motion:
-    """The trial as a :class:`~collocate.analysis.mechanics.Motion` on the model's coordinates (absent ones 0), with the
+    """The trial as a :class:`~collocate.gait.mechanics.Motion` on the model's coordinates (absent ones 0), with the
     measured ground reactions; ``side`` is the affected leg, ``belt_velocity`` (3,) m/s the walking surface's."""
     q, qd, qdd = trial_kinematics(trial, model, times, spec)
     return Motion(np.asarray(times, float), model.coordinate_names, q, trial_reactions(trial, times), side, qd, qdd,
@@ -118,7 +118,7 @@ def mid_single_support(trial, side: str, times, threshold_n: float, margin_s: fl
 def kinematic_knee_moments(model: Model, trial, times, spec: FilterSpec, side: str, frames) -> dict:
     """External KAM and KFM (N·m, ``{"kam", "kfm"}``) of ``side`` from the trial's inverse dynamics with the
     stance foot's wrench at ``frames`` (bool per time; single support) replaced by the one the trial's kinematics
-    imply (:func:`~collocate.analysis.mechanics.balancing_wrenches`): the knee moments a residual-free motion with
+    imply (:func:`~collocate.gait.mechanics.balancing_wrenches`): the knee moments a residual-free motion with
     exactly these kinematics would have there; the plates' elsewhere."""
     q, qd, qdd = trial_kinematics(trial, model, times, spec)
     wrenches = balancing_wrenches(model, q, qd, qdd, measured_wrenches(trial, times), FOOT_BODY[side], frames)

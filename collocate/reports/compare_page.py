@@ -1,11 +1,11 @@
 """Formulations side by side on one trial (``collocate compare``, docs/formulations.md): the metrics of each solve
 output folder over the trial's affected stance, a reference design read from OpenSim files, the text table and the
-self-contained HTML page. Everything here reads output folders (:func:`collocate.analysis.report.load_result`) and
+self-contained HTML page. Everything here reads output folders (:func:`collocate.reports.report.load_result`) and
 files; the solves themselves are run by :mod:`collocate.compare`.
 
 Each formulation keeps its native window (collocation: one stance with margins; inverse: one gait cycle); every
 number and curve here is over the **affected stance of the measured trial** (summary.json ``stance_s``), curves
-resampled to 0–100 % of it (:data:`~collocate.analysis.summaries.STANCE_POINTS` samples). A reference keeps its own
+resampled to 0–100 % of it (:data:`~collocate.gait.summaries.STANCE_POINTS` samples). A reference keeps its own
 stance (from its ground reactions), which a designed gait may have changed.
 """
 
@@ -19,7 +19,8 @@ from pathlib import Path
 
 import numpy as np
 
-from . import figures, mechanics, summaries
+from ..gait import mechanics, summaries
+from . import figures
 from .report import STYLE, Result, image
 from ..conventions import DEFAULT_EVENT_THRESHOLD_N, SIDE_SUFFIX, SIDES
 from ..data import FootReaction, load_trial, read_storage

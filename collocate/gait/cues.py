@@ -4,7 +4,7 @@
 baseline and a design (ground frame, OpenSim axes; d = direction of progression, lateral = s·(d × up)):
 
 * ``foot_progression_angle`` (deg, + = toe-out) and ``step_width`` (m) as
-  :func:`collocate.analysis.summaries.foot_progression_angle` / :func:`~collocate.analysis.summaries.step_parameters`
+  :func:`collocate.gait.summaries.foot_progression_angle` / :func:`~collocate.gait.summaries.step_parameters`
   (at the affected leg's heel strike; the next heel strike of the other leg);
 * ``trunk_lean`` (deg): the torso's long axis in the frontal plane, from vertical, + toward the stance (affected)
   leg; the peak over the affected stance;
