@@ -103,3 +103,77 @@ def test_function_level_imports_are_only_of_optional_dependencies(path):
                     elif isinstance(inner, ast.ImportFrom):
                         deferred.append("." if inner.level else (inner.module or "").split(".")[0])
     assert set(deferred) <= DEFERRED_ALLOWED, f"deferred imports of {sorted(set(deferred) - DEFERRED_ALLOWED)}"
+
+
+#: the layers, lowest first (docs/architecture.md): a package may import only packages of its own rank or below.
+#: Foundation: the top-level helpers, the data, the model, the OpenSim importer and what is computed from a trial
+#: or a motion (gait); then the problem description, the formulations, the presentation, the orchestration.
+LAYERS = [
+    ("foundation", {"(root)", "conventions", "errors"}),
+    ("foundation", {"data", "model"}),
+    ("foundation", {"osim"}),
+    ("foundation", {"gait"}),
+    ("problem", {"problem"}),
+    ("formulations", {"formulations"}),
+    ("reports", {"reports"}),
+    ("orchestration", {"api", "study", "calibration", "compare", "demo", "commands", "cli", "__main__"}),
+]
+RANK = {package: rank for rank, (_, packages) in enumerate(LAYERS) for package in packages}
+
+
+def top_package(module: str) -> str:
+    """``collocate.gait.cues`` -> ``gait``; the root package itself -> ``(root)``."""
+    parts = module.split(".")
+    return parts[1] if len(parts) > 1 else "(root)"
+
+
+def package_graph(graph: dict[str, set[str]]) -> dict[str, set[str]]:
+    """The module graph folded onto the top-level packages (self-edges dropped)."""
+    out: dict[str, set[str]] = {}
+    for module, deps in graph.items():
+        out.setdefault(top_package(module), set())
+        for dep in deps:
+            if top_package(dep) != top_package(module):
+                out[top_package(module)].add(top_package(dep))
+    return out
+
+
+def layer_violations(graph: dict[str, set[str]]) -> list[str]:
+    """Every module-level import into a higher layer, and every top-level package no layer names."""
+    found = [f"{package}: in no layer (add it to LAYERS)" for package in package_graph(graph) if package not in RANK]
+    for module, deps in sorted(graph.items()):
+        for dep in sorted(deps):
+            low, high = top_package(module), top_package(dep)
+            if low in RANK and high in RANK and RANK[high] > RANK[low]:
+                found.append(f"{module} imports {dep}: {LAYERS[RANK[high]][0]} ({high}) is above "
+                             f"{LAYERS[RANK[low]][0]} ({low})")
+    return found
+
+
+def test_imports_go_only_down_the_layers():
+    graph = import_graph(PACKAGE)
+    assert {"gait", "reports", "problem", "formulations"} <= set(package_graph(graph))
+    assert layer_violations(graph) == []
+
+
+def test_the_packages_have_no_import_cycle():
+    assert cycles(package_graph(import_graph(PACKAGE))) == []
+
+
+def test_an_upward_import_added_to_the_package_is_caught(tmp_path):
+    """The checker itself, on a copy of the real package: one deferred import of the report into the mechanics
+    (foundation -> reports), one of a formulation into the problem layer; both reported, and the package cycle."""
+    import shutil
+
+    copy = tmp_path / "collocate"
+    shutil.copytree(PACKAGE, copy, ignore=shutil.ignore_patterns("__pycache__", "*.xml", "*.npz"))
+    with (copy / "gait" / "mechanics.py").open("a") as f:
+        f.write("\n\ndef _upward():\n    from ..reports import report\n")
+    with (copy / "problem" / "goals.py").open("a") as f:
+        f.write("\nfrom collocate.formulations import schemes\n")
+    graph = import_graph(copy)
+    found = layer_violations(graph)
+    assert any(v.startswith("collocate.gait.mechanics imports collocate.reports") for v in found), found
+    assert any(v.startswith("collocate.problem.goals imports collocate.formulations") for v in found), found
+    assert {v.split(' imports ')[0] for v in found} == {"collocate.gait.mechanics", "collocate.problem.goals"}
+    assert cycles(package_graph(graph))  # gait -> reports -> gait, problem -> formulations -> problem
