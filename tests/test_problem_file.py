@@ -347,3 +347,29 @@ def test_schema_command_prints_a_valid_json_schema_that_accepts_the_gupta_file(c
     bad = yaml.safe_load(GUPTA.read_text())
     bad["goals"]["tracking"][0]["weight"] = "heavy"
     assert list(Draft202012Validator(schema).iter_errors(bad))
+
+
+# ---- the new participant's template --------------------------------------------------------------------------
+
+TEMPLATE = ROOT / "problems" / "template.yaml"
+
+
+def test_the_template_names_the_fields_left_to_fill_in():
+    with pytest.raises(ProblemError) as err:
+        load_problem(TEMPLATE)
+    assert "template.yaml" in str(err.value) and "participant.mass_kg" in str(err.value)
+
+
+def test_the_template_filled_in_is_the_recommended_problem():
+    """problems/template.yaml with the RCNL participant's facts is problems/kam_reduction.yaml, field for field:
+    the template cannot drift from the recommended settings."""
+    data = ROOT.parent / "shared" / "data" / "rcnl_knee_oa"
+    facts = [f"model.path={data / 'models' / 'Full_Body_Walking_Model-Post_JMP.osim'}",
+             f"trial.ik={data / 'experimental' / 'Trial12_Gait_IK_results_filtered.mot'}",
+             f"trial.grf={data / 'experimental' / 'Trial12_Gait_forces_filtered.mot'}",
+             "participant.mass_kg=72.8", "participant.height_m=1.70", "trial.mapping=2=right,1=left",
+             "trial.belt_velocity_m_s=[-1.2, 0, 0]", "name=kam_reduction"]
+    filled = problem_to_dict(load_problem(TEMPLATE, facts))
+    recommended = problem_to_dict(load_problem(ROOT / "problems" / "kam_reduction.yaml"))
+    assert {k: v for k, v in filled.items() if k != "problem_file"} == \
+        {k: v for k, v in recommended.items() if k != "problem_file"}
