@@ -85,7 +85,7 @@ def compile_family(name: str, extra=()) -> None:
 
 def run_one(name: str, scheme: str, kernels: str = "vm", extra=()) -> dict:
     """Solve one trial and scheme in this process; the figures of one benchmark row. ``kernels``: the kernel mode
-    (collocate.formulations.transcription.KERNEL_MODES); ``extra``: further ``--set`` overrides of the problem
+    (collocate.model.kernels.KERNEL_MODES); ``extra``: further ``--set`` overrides of the problem
     file."""
     from collocate.api import solve
 

@@ -22,11 +22,12 @@ def build(problem, overrides=(), **options):
     return formulations.build(_problem(problem, overrides), **options)
 
 
-def solve(problem, output_dir: str | os.PathLike | None = None, overrides=(), *, verbose: bool = True,
+def solve(problem, output_dir: str | os.PathLike | None = None, overrides=(), *, verbose: bool = False,
           ipopt_output: bool = False, overwrite: bool = False, warm_start: bool = True, profile: bool = False,
           simulated_baseline: bool = True, **options):
     """``collocate.solve``: :func:`build`, then solve; outputs go to ``output_dir`` when given (refused when it holds
-    earlier outputs, unless ``overwrite``). ``verbose``: print the built problem and the result line;
+    earlier outputs, unless ``overwrite``; without it nothing is written: ``Solution.write(dir)``). ``verbose``:
+    print the built problem and the result line (default: print nothing);
     ``ipopt_output``: Ipopt's own log on the terminal. Returns the
     :class:`~collocate.formulations.solution.Solution`."""
     built = build(problem, overrides, verbose=verbose, **options)

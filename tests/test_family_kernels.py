@@ -100,12 +100,12 @@ def test_auto_mode_builds_in_the_background_then_uses_the_compile(family, tmp_pa
 
 def test_kernel_mode_names_and_errors(monkeypatch):
     monkeypatch.delenv("COLLOCATE_KERNELS", raising=False)
-    assert [tr.kernel_mode(v) for v in (None, True, False, "vm")] == ["auto", "compiled", "vm", "vm"]
+    assert [kernels.kernel_mode(v) for v in (None, True, False, "vm")] == ["auto", "compiled", "vm", "vm"]
     monkeypatch.setenv("COLLOCATE_KERNELS", "compiled")
-    assert tr.kernel_mode(None) == "compiled"
+    assert kernels.kernel_mode(None) == "compiled"
     monkeypatch.setenv("COLLOCATE_KERNELS", "fast")
     with pytest.raises(kernels.CollocateError, match="kernel mode 'fast'.*expected one of auto, vm, compiled"):
-        tr.kernel_mode(None)
+        kernels.kernel_mode(None)
 
 
 def test_background_build_finds_goals_outside_the_registry():

@@ -1,10 +1,10 @@
 """The ``--kernels auto|vm|compiled`` option (and its older spelling ``--compile-kernels``) of the commands that
 solve: how the per-point derivative kernels are evaluated
-(:data:`collocate.formulations.transcription.KERNEL_MODES`)."""
+(:data:`collocate.model.kernels.KERNEL_MODES`)."""
 
 from __future__ import annotations
 
-from ..formulations.transcription import KERNEL_MODES
+from ..model.kernels import KERNEL_MODES
 
 
 def add_kernel_option(parser) -> None:

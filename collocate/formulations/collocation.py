@@ -78,7 +78,7 @@ class CollocationProblem:
     trial_residuals: dict = field(default_factory=dict)  # consistency.trial_residuals of the trial over the window
     parallel: str = "thread"
     threads: int = DEFAULT_THREADS
-    compile_kernels: bool | str | None = None  # transcription.kernel_mode
+    compile_kernels: bool | str | None = None  # model.kernels.kernel_mode
     warnings: list = field(default_factory=list)  # why a result may not be trusted (trial data, filter transient)
 
     @property
@@ -111,15 +111,19 @@ class CollocationProblem:
     def __str__(self) -> str:
         return self.describe()
 
-    def solve(self, output_dir: str | os.PathLike | None = None, *, verbose: bool = True, ipopt_output: bool = False,
-              progress: bool | None = None, overwrite: bool = False, warm_start: bool = True,
+    def solve(self, output_dir: str | os.PathLike | None = None, *, verbose: bool = False,
+              ipopt_output: bool = False, progress=False, overwrite: bool = False, warm_start: bool = True,
               profile: bool = False, simulated_baseline: bool | str | os.PathLike = True,
               initial_guess: dict | None = None) -> Solution:
-        """Run Ipopt; write the outputs into ``output_dir`` when given — refused when it holds earlier outputs,
-        unless ``overwrite``. The full Ipopt log goes to ``output_dir/ipopt.log``; ``ipopt_output``: Ipopt's own
-        output on the terminal too; ``progress``: one line per solve updated in place (iteration, objective,
-        infeasibility, elapsed; default: when stdout is a terminal and Ipopt's output is off); ``verbose``: print
-        the result line at the end. Hermite–Simpson starts from the trapezoidal solution on the same mesh
+        """Run Ipopt and return the :class:`Solution`. By default nothing is written and nothing printed:
+        ``Solution.write(dir)`` writes the outputs (Ipopt's log kept in ``Solution.ipopt_log``). With
+        ``output_dir`` the outputs go there (refused when it holds earlier outputs, unless ``overwrite``) and Ipopt's
+        full log to ``output_dir/ipopt.log`` as it runs. ``ipopt_output``: Ipopt's own output on the terminal;
+        ``progress``: True for one line per solve updated in place on stdout (iteration, objective,
+        infeasibility, elapsed), None for that only when stdout is a terminal and Ipopt's output is off, or a
+        callable ``progress(label, iteration, objective, infeasibility, elapsed_s)`` called after every
+        iteration of every solve (label: "trapezoidal", "simulated baseline: trapezoidal", ...); ``verbose``:
+        print the result line at the end. Hermite–Simpson starts from the trapezoidal solution on the same mesh
         (``warm_start``: from the IK guess it took 80–160 iterations on real data, against 9–48 for trapezoidal).
         ``profile``: print where the time went (always in ``Solution.profile``). ``simulated_baseline``: also
         solve the same OCP without the design's knee penalties (:meth:`solve_simulated_baseline`), so that every
@@ -164,11 +168,13 @@ class CollocationProblem:
         with tempfile.TemporaryDirectory() as scratch:
             log = out / "ipopt.log" if out is not None else Path(scratch) / "ipopt.log"
             result, warm_seconds = self._run(self.ocp, tr, options, log, warm_start, progress)
+            kept_log = "" if out is not None or not log.is_file() else log.read_text(encoding="utf-8", errors="replace")
         stages = {**self.stages, "solver setup": result.setup_seconds}
         timings = build_profile(stages, result.stats, result.solve_seconds, result.iterations, result.timing,
                                 warm_seconds)
         result.solve_seconds += warm_seconds
         solution = Solution.from_result(self, tr, result, sum(stages.values()), peak_memory_mb(), timings)
+        solution.ipopt_log = kept_log
         if simulated_baseline is not False:
             solution.simulated_baseline = (baseline if baseline is not None
                                            else self._baseline(simulated_baseline, options, warm_start, progress))
@@ -244,14 +250,14 @@ class CollocationProblem:
             if tr.lam_g0 is not None:
                 options = {**WARM_MULTIPLIER_OPTIONS, **options}
         name = f"{label}: {ocp.scheme.name}" if label else ocp.scheme.name
-        return run_ipopt(tr, options, log, progress=progress_line(name) if progress else None), warm_seconds
+        return run_ipopt(tr, options, log, progress=iteration_report(progress, name)), warm_seconds
 
 
 def build(problem: Problem, *, parallel: str = "thread", threads: int = DEFAULT_THREADS,
           compile_kernels: bool | str | None = None, verbose: bool = False) -> CollocationProblem:
     """Resolve ``problem`` against its model and trial and transcribe it (see the module docstring).
     ``parallel``/``threads``: how the per-point kernels are mapped over the points; ``compile_kernels``: how the
-    per-point derivative kernels are evaluated (:func:`~collocate.formulations.transcription.kernel_mode`: True,
+    per-point derivative kernels are evaluated (:func:`~collocate.formulations.model.kernels.kernel_mode`: True,
     False or 'auto', 'vm', 'compiled'; default ``$COLLOCATE_KERNELS`` or 'auto', compiled C when the model family's
     kernels are cached, else the SX VM while they are built in the background); ``verbose``: print
     :meth:`CollocationProblem.describe`."""
@@ -429,6 +435,17 @@ WARM_MULTIPLIER_OPTIONS = {"warm_start_init_point": "yes", "mu_init": 1e-5, "war
                            "warm_start_mult_bound_push": 1e-6, "warm_start_slack_bound_push": 1e-6}
 
 
+def iteration_report(progress, label: str):
+    """The ``progress`` of :func:`run_ipopt` for one solve named ``label``: None when ``progress`` is falsy, the
+    in-place terminal line when it is True, else ``progress(label, iteration, objective, infeasibility,
+    elapsed_s)``."""
+    if not progress:
+        return None
+    if progress is True:
+        return progress_line(label)
+    return lambda *values: progress(label, *values)
+
+
 def _trapezoidal_warm_start(built: CollocationProblem, ocp: TrackingOCP, tr: Transcription, options: dict,
                             progress: bool, label: str = ""):
     """(initial guess, lam_g0, lam_x0, seconds) for Hermite–Simpson: the trapezoidal solution on the same mesh
@@ -439,7 +456,7 @@ def _trapezoidal_warm_start(built: CollocationProblem, ocp: TrackingOCP, tr: Tra
     trap = transcribe(replace(ocp, scheme=TRAPEZOIDAL), parallel=built.parallel, threads=built.threads,
                       compile_kernels=built.compile_kernels)
     name = f"{label}: trapezoidal warm start" if label else "trapezoidal warm start"
-    first = run_ipopt(trap, {**options, "print_level": 0}, progress=progress_line(name) if progress else None)
+    first = run_ipopt(trap, {**options, "print_level": 0}, progress=iteration_report(progress, name))
     if not first.success:
         return tr.x0, None, None, time.perf_counter() - t0
     v = trap.unpack(first.x)

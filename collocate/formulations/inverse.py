@@ -218,13 +218,14 @@ class InverseProblem:
     def __str__(self) -> str:
         return self.describe()
 
-    def solve(self, output_dir: str | os.PathLike | None = None, *, verbose: bool = True, overwrite: bool = False,
+    def solve(self, output_dir: str | os.PathLike | None = None, *, verbose: bool = False, overwrite: bool = False,
               weights: dict | None = None, initial_coefficients=None, solver: str | None = None, **_ignored):
         """Minimize the cost from the nominal fit (or ``initial_coefficients``); write the outputs into
         ``output_dir`` when given (refused when it holds earlier outputs, unless ``overwrite``). ``weights``
         override the problem's for this solve; ``solver``: "levenberg-marquardt" or "ipopt" (default: the
         problem's). Options of the collocation solve that do not apply here (its progress line, simulated
-        baseline, initial guess of states) are ignored: the nominal fit is this formulation's baseline."""
+        baseline, initial guess of states) are ignored: the nominal fit is this formulation's baseline. Prints
+        the result line only when ``verbose``; ``InverseSolution.write(dir)`` writes the outputs later."""
         out = Path(output_dir) if output_dir is not None else None
         if out is not None:
             check_output_folder(out, overwrite)
@@ -775,9 +776,13 @@ class InverseSolution:
             "problem_hash": problem_hash(p),
         }
 
-    def write(self, out: Path) -> None:
+    def write(self, out: str | os.PathLike, overwrite: bool = False) -> Path:
         """The outputs of a collocation solve (states.sto, grf.mot, knee_moments.sto, summary.json, model.xml,
-        problem.json, trial_states.sto, trial_grf.mot) plus coefficients.npz."""
+        problem.json, trial_states.sto, trial_grf.mot) plus coefficients.npz, into the folder ``out`` (created;
+        refused when it holds earlier outputs, unless ``overwrite``). Returns the folder."""
+        out = Path(out)
+        check_output_folder(out, overwrite)
+        out.mkdir(parents=True, exist_ok=True)
         model, p = self.model, self.problem
         write_states(out / "states.sto", model, self.times, self.q, self.u)
         write_grf(out, self.times, {f: (r.force, r.cop, r.free_moment) for f, r in self.reactions.items()})
@@ -801,6 +806,7 @@ class InverseSolution:
                                      for m in ("kam", "kfm")}, nominal_analysis)}
         summary["nominal"]["analysis"] = nominal_analysis
         (out / "summary.json").write_text(json.dumps(summary, indent=2, default=float))
+        return out
 
 
 def _reactions(setup: InverseProblem, g: np.ndarray) -> dict:

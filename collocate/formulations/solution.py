@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import json
 import math
+import os
 import platform
 import shutil
 from dataclasses import dataclass, field
@@ -61,7 +62,20 @@ class Solution:
     #: problem has no knee penalties)
     simulated_baseline: object = None
     solver_message: str = ""  # Ipopt's own last words (its log's EXIT line; why it stopped when it failed)
+    ipopt_log: str = field(default="", repr=False)  # Ipopt's full log when the solve had no output folder
     _memo: dict = field(default_factory=dict, repr=False, compare=False)  # derived tables, computed once
+
+    def write(self, out: str | os.PathLike, overwrite: bool = False) -> Path:
+        """Write every output file (module docstring) into the folder ``out``, created if needed; refused when it
+        holds earlier outputs, unless ``overwrite``. Ipopt's log goes to ``out/ipopt.log`` when the solve kept it
+        (``solve()`` without an output folder). Returns the folder."""
+        out = Path(out)
+        check_output_folder(out, overwrite)
+        out.mkdir(parents=True, exist_ok=True)
+        if self.ipopt_log:
+            (out / "ipopt.log").write_text(self.ipopt_log, encoding="utf-8")
+        write_outputs(self, out)
+        return out
 
     def _once(self, key: str, compute):
         if key not in self._memo:

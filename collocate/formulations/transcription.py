@@ -29,10 +29,9 @@ import numpy as np
 import scipy.sparse as sp
 
 from ..conventions import GRAVITY
-from ..errors import CollocateError
 from ..model.family import family_constants, symbolic_twin
 from ..model.kernels import (build_in_background, cache_folder, compiled_lazily, compiler_available, kernel_key,
-                             library_path)
+                             kernel_mode, library_path)
 from ..model.model import Model
 from ..problem.bounds import BoundContext, PathBound
 from ..problem.goals import Goal, GoalContext, Point, integrand_sizes, split
@@ -40,11 +39,6 @@ from .schemes import Scheme
 
 UNACTUATED_MOMENT_SCALE = 100.0  # N·m, scale of unactuated rotational residual rows
 UNBOUNDED = 10.0  # rad or m: the box of coordinates without a range
-#: how the per-point derivative kernels are evaluated (``compile_kernels`` of :func:`transcribe`; the default is
-#: ``$COLLOCATE_KERNELS``, else 'auto'): 'vm', CasADi's SX virtual machine; 'compiled', the model family's kernels
-#: as compiled C (built now when not cached: minutes); 'auto', compiled when the family's kernels are cached,
-#: else the virtual machine, with the family's kernels built in the background for the next solve
-KERNEL_MODES = ("auto", "vm", "compiled")
 DERIVATIVE_KERNELS = ("jacobian", "gradient", "hessian")
 KERNEL_DESCRIPTIONS = {"compiled": "compiled (model family cache)", "vm": "on the SX virtual machine"}
 #: compiler flags of the family kernels
@@ -124,7 +118,7 @@ class Transcription:
     cost_terms: ca.Function | None = None  # x -> one output per goal (its integral), named by the goal's key
     build_seconds: float = 0.0
     derivatives: dict = field(default_factory=dict)  # nlpsol's grad_f, jac_g, hess_lag (exact, assembled)
-    kernels: str = "vm"  # how the per-point kernels ran: 'vm' or 'compiled' (KERNEL_MODES)
+    kernels: str = "vm"  # how the per-point kernels ran: 'vm' or 'compiled' (model.kernels.KERNEL_MODES)
     # the scheme's reduction (Scheme.reduction): the NLP's variables are the point variables at ``keep``, ``P``
     # (scipy sparse) gives all of them; None when every point variable is an NLP variable
     keep: np.ndarray | None = None
@@ -279,18 +273,6 @@ def derivative_kernels(kernel: ca.Function) -> dict:
     }
 
 
-def kernel_mode(compile_kernels: bool | str | None = None) -> str:
-    """The :data:`KERNEL_MODES` entry meant by a ``compile_kernels`` argument: True 'compiled', False 'vm', a
-    mode name itself, None the default (``$COLLOCATE_KERNELS``, else 'auto')."""
-    if compile_kernels is True or compile_kernels is False:
-        return "compiled" if compile_kernels else "vm"
-    mode = compile_kernels or os.environ.get("COLLOCATE_KERNELS") or "auto"
-    if mode not in KERNEL_MODES:
-        raise CollocateError(f"kernel mode '{mode}' (compile_kernels or $COLLOCATE_KERNELS): expected one of "
-                             f"{', '.join(KERNEL_MODES)}")
-    return mode
-
-
 @functools.lru_cache(maxsize=8)
 def _vm_kernels(model: Model, goal_types: tuple) -> tuple[ca.Function, dict]:
     kernel = point_kernel(model, goal_types)
@@ -337,7 +319,7 @@ def start_family_build(model: Model, goal_types: tuple = ()) -> bool:
 
 def model_kernels(model: Model, goal_types: tuple = (), mode: str = "vm") -> tuple[ca.Function, dict, str]:
     """The point kernel, its derivative kernels and how they run ('vm' or 'compiled'), for ``mode`` (one of
-    :data:`KERNEL_MODES`). Each is built once per model, goal types and process: a second problem or scheme on
+    ``model.kernels.KERNEL_MODES``). Each is built once per model, goal types and process: a second problem or scheme on
     the same model (Hermite–Simpson's trapezoidal warm start, a study) reuses it; compiled ones are shared by the
     model's whole family through the cache."""
     if mode == "compiled" or (mode == "auto" and family_kernels_cached(model, goal_types)):
@@ -361,7 +343,7 @@ def transcribe(ocp: TrackingOCP, parallel: str = "serial", threads: int = 1,
     """Build the NLP with hand-assembled exact derivatives: the constraint Jacobian is block-diagonal in the
     per-point dynamics plus the constant defect rows; the Lagrangian Hessian is block-diagonal per point.
     ``parallel``: how per-point kernels are mapped over the points ('serial', or 'thread' with ``threads``);
-    ``compile_kernels``: how the per-point derivative kernels are evaluated (:func:`kernel_mode`; default 'auto':
+    ``compile_kernels``: how the per-point derivative kernels are evaluated (``kernels.kernel_mode``; default 'auto':
     compiled C when the model family's kernels are cached, :mod:`collocate.model.kernels`)."""
     t_start = time.perf_counter()
     model, scheme = ocp.model, ocp.scheme

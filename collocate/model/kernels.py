@@ -47,6 +47,24 @@ ZIG_CC = (sys.executable, "-m", "ziglang", "cc")
 ZIG_FLAGS = ("-g0", "-mcpu=baseline", "-fno-slp-vectorize")
 #: a background build older than this (s) is taken as dead and may be started again
 STALE_BUILD_S = 1800.0
+#: how the per-point derivative kernels are evaluated (``compile_kernels`` of
+#: :func:`collocate.formulations.transcription.transcribe`; the default is
+#: ``$COLLOCATE_KERNELS``, else 'auto'): 'vm', CasADi's SX virtual machine; 'compiled', the model family's kernels
+#: as compiled C (built now when not cached: minutes); 'auto', compiled when the family's kernels are cached,
+#: else the virtual machine, with the family's kernels built in the background for the next solve
+KERNEL_MODES = ("auto", "vm", "compiled")
+
+
+def kernel_mode(compile_kernels: bool | str | None = None) -> str:
+    """The :data:`KERNEL_MODES` entry meant by a ``compile_kernels`` argument: True 'compiled', False 'vm', a
+    mode name itself, None the default (``$COLLOCATE_KERNELS``, else 'auto')."""
+    if compile_kernels is True or compile_kernels is False:
+        return "compiled" if compile_kernels else "vm"
+    mode = compile_kernels or os.environ.get("COLLOCATE_KERNELS") or "auto"
+    if mode not in KERNEL_MODES:
+        raise CollocateError(f"kernel mode '{mode}' (compile_kernels or $COLLOCATE_KERNELS): expected one of "
+                             f"{', '.join(KERNEL_MODES)}")
+    return mode
 
 
 def cache_folder() -> Path:
