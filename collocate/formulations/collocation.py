@@ -41,7 +41,7 @@ from .profile import build_profile, format_profile
 from ..gait.reference import (kinematic_knee_moments, measured_foot_cops, measured_foot_forces, mid_single_support,
                          trial_excitations, trial_inverse_dynamics, trial_kinematics, trial_knee_moments,
                          trial_motion, trial_pelvis_loads)
-from .schemes import HERMITE_SIMPSON, TRAPEZOIDAL, HermiteSimpson, midpoint_states, scheme
+from .schemes import scheme
 from .solution import Solution, check_output_folder, load_points, write_outputs
 from .transcription import Transcription, TrackingOCP, transcribe
 
@@ -241,12 +241,12 @@ class CollocationProblem:
 
     def _run(self, ocp: TrackingOCP, tr: Transcription, options: dict, log: Path, warm_start: bool, progress: bool,
              label: str = ""):
-        """(IpoptResult, warm-start seconds) of ``tr``; Hermite–Simpson warm-started from trapezoidal."""
+        """(IpoptResult, warm-start seconds) of ``tr``, started from the scheme's ``warm_start_scheme`` when it has
+        one (Hermite–Simpson: trapezoidal) and ``warm_start``."""
         warm_seconds = 0.0
         tr.lam_g0 = tr.lam_x0 = None
-        if isinstance(ocp.scheme, HermiteSimpson) and warm_start:
-            tr.x0, tr.lam_g0, tr.lam_x0, warm_seconds = _trapezoidal_warm_start(self, ocp, tr, options, progress,
-                                                                               label)
+        if ocp.scheme.warm_start_scheme is not None and warm_start:
+            tr.x0, tr.lam_g0, tr.lam_x0, warm_seconds = _scheme_warm_start(self, ocp, tr, options, progress, label)
             if tr.lam_g0 is not None:
                 options = {**WARM_MULTIPLIER_OPTIONS, **options}
         name = f"{label}: {ocp.scheme.name}" if label else ocp.scheme.name
@@ -446,46 +446,22 @@ def iteration_report(progress, label: str):
     return lambda *values: progress(label, *values)
 
 
-def _trapezoidal_warm_start(built: CollocationProblem, ocp: TrackingOCP, tr: Transcription, options: dict,
-                            progress: bool, label: str = ""):
-    """(initial guess, lam_g0, lam_x0, seconds) for Hermite–Simpson: the trapezoidal solution on the same mesh
-    with q̈ re-derived from q̇, midpoints by the scheme's interpolants (cubic Hermite for q and q̇, linear for q̈
-    and e), and its multipliers (:func:`_hermite_simpson_multipliers`; None when it failed). Its solve time is
-    added to the Hermite–Simpson time."""
+def _scheme_warm_start(built: CollocationProblem, ocp: TrackingOCP, tr: Transcription, options: dict,
+                       progress, label: str = ""):
+    """(initial guess, lam_g0, lam_x0, seconds) for a scheme with a ``warm_start_scheme``: that scheme solved on
+    the same mesh, mapped onto this scheme's points and multipliers by ``Scheme.warm_start`` (the multipliers None
+    when the warm start failed or the layouts differ). Its solve time is added to the scheme's own."""
     t0 = time.perf_counter()
-    trap = transcribe(replace(ocp, scheme=TRAPEZOIDAL), parallel=built.parallel, threads=built.threads,
-                      compile_kernels=built.compile_kernels)
-    name = f"{label}: trapezoidal warm start" if label else "trapezoidal warm start"
-    first = run_ipopt(trap, {**options, "print_level": 0}, progress=iteration_report(progress, name))
+    first_scheme = ocp.scheme.warm_start_scheme
+    coarse = transcribe(replace(ocp, scheme=first_scheme), parallel=built.parallel, threads=built.threads,
+                        compile_kernels=built.compile_kernels)
+    name = f"{first_scheme.name} warm start"
+    first = run_ipopt(coarse, {**options, "print_level": 0},
+                      progress=iteration_report(progress, f"{label}: {name}" if label else name))
     if not first.success:
         return tr.x0, None, None, time.perf_counter() - t0
-    v = trap.unpack(first.x)
-    # the trapezoidal rule constrains only q̈_k + q̈_{k+1}, so its q̈ can carry a free odd–even zig-zag (OpenCap
-    # walking1: ±260 rad/s²) that the Hermite midpoint q̇ would amplify (HS cost 18.6 at the start instead of
-    # 8.6, then 470+ cycling iterations), while linear midpoint q̇ break the midpoint defects (diverged). So
-    # q̈ is re-derived from q̇ (central differences) at mesh points and midpoints follow the scheme from it.
-    v["a"] = np.gradient(v["u"], trap.times, axis=0)
-    _, qm, um, am, em = midpoint_states(trap.times, v["q"], v["u"], v["a"], v["e"])
-    full = HERMITE_SIMPSON.interleave(v, {"q": qm, "u": um, "a": am, "e": em})
-    return (_guess_vector(tr, full), *_hermite_simpson_multipliers(trap, first, tr), time.perf_counter() - t0)
-
-
-def _hermite_simpson_multipliers(trap: Transcription, result, tr: Transcription):
-    """(lam_g0, lam_x0) for the condensed Hermite–Simpson NLP ``tr`` from the trapezoidal solution ``result`` on
-    the same mesh, or (None, None) when the layouts differ. The dynamics rows' multipliers are a quadrature weight
-    times a multiplier density: the trapezoidal density at the mesh points, its mean at the midpoints, times the
-    Simpson weights; the q defects and the variables' bounds (the mesh points' variables, in the same order) keep
-    theirs."""
-    n, M = trap.n, trap.times.size
-    rows = n * (2 * M - 1) + n * (M - 1)
-    if tr.keep is None or tr.lbg.size != rows or tr.lbx.size != trap.lbx.size:
-        return None, None
-    density = result.lam_g[:n * M].reshape(M, n) / TRAPEZOIDAL.quadrature_weights(trap.times)[:, None]
-    midpoint = 0.5 * (density[:-1] + density[1:])
-    full = HERMITE_SIMPSON.interleave({"d": density}, {"d": midpoint})["d"]
-    dynamics = full * HERMITE_SIMPSON.quadrature_weights(tr.times)[:, None]
-    q_defects = result.lam_g[n * M:n * M + n * (M - 1)]
-    return np.concatenate([dynamics.ravel(), q_defects]), result.lam_x.copy()
+    values, lam_g0, lam_x0 = ocp.scheme.warm_start(coarse, first, tr)
+    return _guess_vector(tr, values), lam_g0, lam_x0, time.perf_counter() - t0
 
 
 def _guess_vector(tr: Transcription, values: dict) -> np.ndarray:

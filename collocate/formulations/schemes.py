@@ -73,6 +73,15 @@ class Scheme:
         point), and ``P`` (scipy sparse, all × kept) gives every point variable from them."""
         return None
 
+    #: the scheme whose solution on the same mesh starts this one (None: this scheme starts from the guess)
+    warm_start_scheme = None
+
+    def warm_start(self, coarse, result, tr) -> tuple[dict, np.ndarray | None, np.ndarray | None]:
+        """The warm start from ``result``, the :attr:`warm_start_scheme`'s solution of transcription ``coarse`` on
+        the same mesh: (``{"q", "u", "a", "e"}`` at this scheme's points of transcription ``tr``, lam_g0, lam_x0),
+        the multipliers None when they cannot be mapped."""
+        raise NotImplementedError
+
     def __repr__(self) -> str:
         return f"{type(self).__name__}()"
 
@@ -191,6 +200,41 @@ class HermiteSimpson(Scheme):
             parts, labels = parts[2:3], labels[2:3]
         names = [f"{lab}[{i}]@{k}" for lab, p in zip(labels, parts) for k in range(K) for i in range(p.shape[0])]
         return [ca.vec(p) for p in parts], names
+
+    @property
+    def warm_start_scheme(self):
+        """Trapezoidal on the same mesh: from the IK guess Hermite–Simpson took 80–160 iterations on real data,
+        against 9–48 for trapezoidal."""
+        return TRAPEZOIDAL
+
+    def warm_start(self, coarse, result, tr):
+        """The trapezoidal solution with q̈ re-derived from q̇, midpoints by this scheme's interpolants (cubic
+        Hermite for q and q̇, linear for q̈ and e), and its multipliers (:meth:`_multipliers`)."""
+        v = coarse.unpack(result.x)
+        # the trapezoidal rule constrains only q̈_k + q̈_{k+1}, so its q̈ can carry a free odd–even zig-zag (OpenCap
+        # walking1: ±260 rad/s²) that the Hermite midpoint q̇ would amplify (HS cost 18.6 at the start instead of
+        # 8.6, then 470+ cycling iterations), while linear midpoint q̇ break the midpoint defects (diverged). So
+        # q̈ is re-derived from q̇ (central differences) at mesh points and midpoints follow the scheme from it.
+        v["a"] = np.gradient(v["u"], coarse.times, axis=0)
+        _, qm, um, am, em = midpoint_states(coarse.times, v["q"], v["u"], v["a"], v["e"])
+        return (self.interleave(v, {"q": qm, "u": um, "a": am, "e": em}), *self._multipliers(coarse, result, tr))
+
+    def _multipliers(self, trap, result, tr):
+        """(lam_g0, lam_x0) for the condensed Hermite–Simpson NLP ``tr`` from the trapezoidal solution ``result``
+        on the same mesh, or (None, None) when the layouts differ. The dynamics rows' multipliers are a quadrature
+        weight times a multiplier density: the trapezoidal density at the mesh points, its mean at the midpoints,
+        times the Simpson weights; the q defects and the variables' bounds (the mesh points' variables, in the same
+        order) keep theirs."""
+        n, M = trap.n, trap.times.size
+        rows = n * (2 * M - 1) + n * (M - 1)
+        if tr.keep is None or tr.lbg.size != rows or tr.lbx.size != trap.lbx.size:
+            return None, None
+        density = result.lam_g[:n * M].reshape(M, n) / TRAPEZOIDAL.quadrature_weights(trap.times)[:, None]
+        midpoint = 0.5 * (density[:-1] + density[1:])
+        full = self.interleave({"d": density}, {"d": midpoint})["d"]
+        dynamics = full * self.quadrature_weights(tr.times)[:, None]
+        q_defects = result.lam_g[n * M:n * M + n * (M - 1)]
+        return np.concatenate([dynamics.ravel(), q_defects]), result.lam_x.copy()
 
     @staticmethod
     def interleave(mesh_values: dict, midpoint_values: dict) -> dict:
