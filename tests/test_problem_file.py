@@ -373,3 +373,26 @@ def test_the_template_filled_in_is_the_recommended_problem():
     recommended = problem_to_dict(load_problem(ROOT / "problems" / "kam_reduction.yaml"))
     assert {k: v for k, v in filled.items() if k != "problem_file"} == \
         {k: v for k, v in recommended.items() if k != "problem_file"}
+
+
+# ---- which formulation serves a goal ------------------------------------------------------------------------------
+
+def test_every_goal_names_formulations_the_schema_knows():
+    from collocate.problem.goals import GOALS
+    from collocate.problem.schema import SCHEMA
+
+    known = set(SCHEMA["properties"]["formulation"]["enum"])
+    assert all(g.formulations and set(g.formulations) <= known for g in GOALS)
+
+
+@pytest.mark.parametrize("setting", ["goals.grf_tracking.weight=10", "goals.torque_tracking.weight=10",
+                                     "goals.cop_tracking.weight=1"])
+def test_a_goal_the_inverse_formulation_cannot_serve_is_an_error_naming_it(setting):
+    key = setting.split(".")[1].split("[")[0]
+    with pytest.raises(ProblemError, match=rf"field 'goals\.{key}'.*formulation: inverse cannot serve it"):
+        load_problem(ROOT / "problems" / "fregly2007_set1.yaml", [setting])
+
+
+def test_the_foot_path_goal_serves_the_inverse_formulation():
+    problem = load_problem(ROOT / "problems" / "foot_path_inverse.yaml", ["goals.foot_path.weight=2"])
+    assert any(g.key == "foot_path" for g in problem.goals)

@@ -27,7 +27,7 @@ from ..conventions import SIDE_SUFFIX
 from ..data import load_trial, parse_mapping
 from ..data.processing import FilterSpec
 from ..errors import DataError, ProblemError, display_path
-from .goals import goals_from_spec
+from .goals import goals_from_spec, unserved_goal
 from .inverse import InverseSettings
 from .ipopt_options import ipopt_option_problem, ipopt_value
 from ..model.model import Model, load_model
@@ -423,6 +423,17 @@ class _Builder:
                 raise self.error(f"solver.ipopt.{name}", problem)
         return {**options, **extra}
 
+    def goals(self, raw: dict, data: dict) -> tuple:
+        """The goals; one given in the file (or by ``--set``) that the problem's formulation cannot serve
+        (:attr:`Goal.formulations`) is an error naming it."""
+        formulation = data["formulation"]
+        goal = unserved_goal((raw.get("goals") or {}).keys(), formulation)
+        if goal is not None:
+            hint = ("; its cost terms are inverse.weights (docs/inverse.md)" if formulation == "inverse" else "")
+            raise self.error(f"goals.{goal.key}", f"a goal of the {' and '.join(goal.formulations)} formulation; "
+                             f"formulation: {formulation} cannot serve it{hint}")
+        return goals_from_spec(data["goals"], self)
+
     def build(self, raw: dict) -> Problem:
         data = fill_defaults(SCHEMA, copy.deepcopy(raw))
         part, trial = data["participant"], data["trial"]
@@ -441,7 +452,7 @@ class _Builder:
             mesh_interval_s=float(data["mesh"]["interval_s"]), transcription=data["transcription"],
             formulation=data["formulation"], inverse=InverseSettings.from_spec(data["inverse"]),
             pelvis_loads=data["dynamics"]["pelvis_loads"],
-            goals=goals_from_spec(data["goals"], self),
+            goals=self.goals(raw, data),
             calibrate_contact=bool(data["contact_calibration"]["enabled"]),
             calibration_max_offset_m=(float(data["contact_calibration"]["max_horizontal_offset_m"]),
                                       float(data["contact_calibration"]["max_vertical_offset_m"])),

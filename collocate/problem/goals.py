@@ -72,6 +72,8 @@ class Goal:
     key: ClassVar[str] = ""  # YAML key under goals: and the name of its cost term in summary.json
     needs: ClassVar[tuple[str, ...]] = ()  # Point fields the integrand reads; "trial" when the reference needs one
     schema: ClassVar[dict] = {}
+    #: the formulations that serve it (``formulation:`` values); a goal given to another one is an error naming it
+    formulations: ClassVar[tuple[str, ...]] = ("collocation",)
     weight: float
 
     @classmethod
@@ -553,6 +555,7 @@ class FootPath(Goal):
     offsets: FootOffsets = FootOffsets()
     offsets_from: tuple | None = None  # (IK path, GRF path, mapping text or None) of the trial the offsets fit
 
+    formulations: ClassVar[tuple[str, ...]] = ("collocation", "inverse")  # inverse: its offsets move the target
     key: ClassVar[str] = "foot_path"
     needs: ClassVar[tuple[str, ...]] = ("q", "trial")
     schema: ClassVar[dict] = {
@@ -666,6 +669,11 @@ def goals_schema() -> dict:
             "additionalProperties": False, "properties": {g.key: g.schema for g in GOALS}}
 
 
+def unserved_goal(keys, formulation: str) -> type[Goal] | None:
+    """The first goal class among the YAML ``keys`` that ``formulation`` does not serve (None: all served)."""
+    return next((g for g in GOALS if g.key in keys and formulation not in g.formulations), None)
+
+
 def goals_from_spec(spec: dict, build) -> tuple[Goal, ...]:
     """The goals of a validated, default-filled ``goals`` section, in :data:`GOALS` order (goals turned off left
     out)."""
@@ -685,4 +693,5 @@ def split(vector, sizes):
 
 __all__ = ["Point", "GoalContext", "Goal", "TrackingGroup", "CoordinateTracking", "GrfTracking", "CopTracking",
            "CopInFootTracking", "Effort", "TorqueTracking", "FootPath", "GOALS", "goals_schema", "goals_from_spec",
+           "unserved_goal",
            "COP_MIN_LOAD_N"]
