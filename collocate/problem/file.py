@@ -429,7 +429,9 @@ class _Builder:
         formulation = data["formulation"]
         goal = unserved_goal((raw.get("goals") or {}).keys(), formulation)
         if goal is not None:
-            hint = ("; its cost terms are inverse.weights (docs/inverse.md)" if formulation == "inverse" else "")
+            counterpart = goal.counterparts.get(formulation)
+            hint = (f"; its own term for it is {counterpart}" if counterpart
+                    else "; its cost terms are inverse.weights" if formulation == "inverse" else "")
             raise self.error(f"goals.{goal.key}", f"a goal of the {' and '.join(goal.formulations)} formulation; "
                              f"formulation: {formulation} cannot serve it{hint}")
         return goals_from_spec(data["goals"], self)

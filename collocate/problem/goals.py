@@ -74,6 +74,8 @@ class Goal:
     schema: ClassVar[dict] = {}
     #: the formulations that serve it (``formulation:`` values); a goal given to another one is an error naming it
     formulations: ClassVar[tuple[str, ...]] = ("collocation",)
+    #: formulation -> the field of that formulation's own term for the same quantity (for the error above)
+    counterparts: ClassVar[dict] = {}
     weight: float
 
     @classmethod
@@ -135,6 +137,7 @@ class CoordinateTracking(Goal):
     groups: tuple[TrackingGroup, ...] = ()
     weight: float = 1.0  # the groups carry their own weights
 
+    counterparts: ClassVar[dict] = {"inverse": "inverse.weights.joint_angles"}
     key: ClassVar[str] = "tracking"
     needs: ClassVar[tuple[str, ...]] = ("q", "u")
     schema: ClassVar[dict] = {
@@ -363,6 +366,7 @@ class CopInFootTracking(WeightedGoal):
 
     weight: float = 0.0
 
+    counterparts: ClassVar[dict] = {"inverse": "inverse.weights.center_of_pressure"}
     key: ClassVar[str] = "cop_in_foot_tracking"
     needs: ClassVar[tuple[str, ...]] = ("q", "foot_force", "foot_moment", "trial")
     schema: ClassVar[dict] = weight_schema("weight·Σ_feet |CoP_sim − CoP*|² (m², horizontal) where the measured "
@@ -477,6 +481,7 @@ class TorqueTracking(Goal):
     actuators: tuple[str, ...] = ("*",)
     exclude: tuple[str, ...] = ()
 
+    counterparts: ClassVar[dict] = {"inverse": "inverse.weights.control_torques"}
     key: ClassVar[str] = "torque_tracking"
     needs: ClassVar[tuple[str, ...]] = ("e", "trial")
     schema: ClassVar[dict] = {
