@@ -351,6 +351,7 @@ def walk_summaries(model):
     return out
 
 
+@pytest.mark.slow
 def test_each_figure_is_a_png(walk_summaries, tmp_path):
     from collocate.reports import figures as F
 

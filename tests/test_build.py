@@ -13,6 +13,8 @@ from .conftest import ROOT
 GUPTA = ROOT / "problems" / "gupta2022_kam_reduction.yaml"
 
 
+@pytest.mark.solve
+@pytest.mark.slow
 @pytest.mark.parametrize("scheme", ["trapezoidal", "hermite-simpson"])
 def test_build_sizes_goals_and_bounds(scheme, shared_data):
     built = collocate.build(GUPTA, [f"transcription={scheme}", "bounds.knee_flexion_moment_max_pct=105"])

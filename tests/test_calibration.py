@@ -106,6 +106,8 @@ def test_errors_name_the_calibration_file_and_field(tmp_path, shared_data, chang
     assert "cal.yaml" in str(caught.value) and f"field '{field}'" in str(caught.value)
 
 
+@pytest.mark.solve
+@pytest.mark.slow
 def test_small_calibration_end_to_end(tmp_path, shared_data, capsys):
     """Two Latin-hypercube samples, no infill, on a 30 ms mesh: calibration.json carries issue 20's keys; a rerun
     runs no inner solve; --weights-from predicts the test pair with the same weights; another calibration may not
@@ -148,6 +150,8 @@ def test_small_calibration_end_to_end(tmp_path, shared_data, capsys):
         calibrate(load_calibration(with_test), out)
 
 
+@pytest.mark.solve
+@pytest.mark.slow
 def test_an_inverse_calibration_says_where_its_peaks_lie(tmp_path, shared_data):
     """The inverse formulation's inner solves report their peaks' phases too (summary.json
     ``peak_phases_pct_stance``), so its calibration.json holds them: two Latin-hypercube samples of the shipped
@@ -159,6 +163,8 @@ def test_an_inverse_calibration_says_where_its_peaks_lie(tmp_path, shared_data):
     assert 0 <= first <= 50 <= second <= 100 and isinstance(entry["warnings"], list)
 
 
+@pytest.mark.solve
+@pytest.mark.slow
 def test_change_prediction_adds_the_simulated_change_to_the_measured_natural_peaks(tmp_path, shared_data):
     """``prediction: change``: per weight sample two inner solves, toward the modified foot path and on the natural
     trial's own (offsets 0); the baseline's peaks are those of the inner problem solved by hand with no offsets,
@@ -184,6 +190,8 @@ def test_change_prediction_adds_the_simulated_change_to_the_measured_natural_pea
         calibrate(load_calibration(_write(tmp_path, data, "absolute.yaml")), out)
 
 
+@pytest.mark.solve
+@pytest.mark.slow
 def test_a_calibration_on_two_pairs_sums_their_errors(tmp_path, shared_data):
     """``calibrate_on`` as a list: each weight sample solves both pairs (2 samples × 2 pairs + 1 test pair = 5 inner
     solves); each pair's entry holds its own solve, whose peaks are those of the inner problem solved by hand toward

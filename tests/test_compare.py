@@ -124,6 +124,8 @@ def coarse_compare(tmp_path_factory, shared_data):
     return code, out
 
 
+@pytest.mark.solve
+@pytest.mark.slow
 def test_compare_writes_every_formulation_reference_and_realized_block(coarse_compare):
     code, out = coarse_compare
     data = json.loads((out / "compare.json").read_text())
@@ -154,6 +156,8 @@ def test_compare_writes_every_formulation_reference_and_realized_block(coarse_co
     assert realized["mesh_interval_s"] >= 1.045 / 50 - 1e-9  # not finer than the inverse frames
 
 
+@pytest.mark.solve
+@pytest.mark.slow
 def test_compare_html_is_self_contained_without_machine_paths(coarse_compare, shared_data):
     _, out = coarse_compare
     page = (out / "compare.html").read_text()
@@ -163,6 +167,8 @@ def test_compare_html_is_self_contained_without_machine_paths(coarse_compare, sh
             assert path not in text
 
 
+@pytest.mark.solve
+@pytest.mark.slow
 def test_a_second_compare_into_the_same_folder_is_refused(coarse_compare, capsys):
     _, out = coarse_compare
     before = (out / "compare.json").stat().st_mtime_ns

@@ -53,6 +53,8 @@ def _foot_vertical_forces(model, q, qd):
     return measured
 
 
+@pytest.mark.solve
+@pytest.mark.slow
 def test_fit_recovers_known_sphere_offsets(gait3d):
     rng = np.random.default_rng(7)
     truth = {s.name: rng.uniform([-0.01, -0.012, -0.006], [0.01, 0.012, 0.006]) for s in gait3d.contact_spheres}
@@ -66,6 +68,7 @@ def test_fit_recovers_known_sphere_offsets(gait3d):
     assert np.max(np.abs(error)) < 3e-3  # along and across the foot (seen only through foot rotation): 3 mm
 
 
+@pytest.mark.solve
 def test_offsets_are_bounded(gait3d):
     q, qd = _rocking_motion(gait3d)
     raised = with_sphere_offsets(gait3d, {s.name: (0.0, 0.05, 0.0) for s in gait3d.contact_spheres})
@@ -108,6 +111,7 @@ def test_model_without_spheres_is_a_clear_error():
         fit_sphere_offsets(model, np.zeros((3, 1)), np.zeros((3, 1)), np.zeros((3, 3, 0)), 10.0)
 
 
+@pytest.mark.slow
 def test_calibrated_model_shares_the_compiled_kernels(gait3d):
     """Sphere centres are a kernel input, not constants: a calibrated model's per-point kernels serialize exactly
     as the generic model's (one compile serves every calibration), and the generic model's residual fed the moved
@@ -130,6 +134,8 @@ def test_calibrated_model_shares_the_compiled_kernels(gait3d):
         assert np.max(np.abs(np.array(own) - np.array(generic))) > 1.0  # N or N·m: the move matters
 
 
+@pytest.mark.solve
+@pytest.mark.slow
 def test_spheres_pushed_to_the_limits_are_warned_about(gait3d):
     """issue 18: the fit of spheres that are really up to 1 cm off, allowed only 3 mm, ends at its limits and says
     so; allowed the default 3 / 4 cm, it does not."""
@@ -158,6 +164,8 @@ def _foot_cops(model, q, qd):
     return cop
 
 
+@pytest.mark.solve
+@pytest.mark.slow
 def test_cop_term_recovers_the_offsets_along_and_across_the_foot(gait3d):
     """issue 18: the vertical force sees a sphere's move along or across the foot only through the foot's rotation
     (3 mm, the test above); the measured centre of pressure sees it directly: with ``cop_weight`` the fit finds
@@ -177,6 +185,8 @@ def test_cop_term_recovers_the_offsets_along_and_across_the_foot(gait3d):
     assert plain.cop_rms_before_mm is None  # no measured CoP given: nothing to report
 
 
+@pytest.mark.solve
+@pytest.mark.slow
 def test_fitting_the_legs_kinematics_explains_forces_the_ik_gets_wrong(gait3d):
     """issue 18 (the Ground Contact Personalization idea): the plates' forces come from a motion 1–2° away from
     the "IK" in the ankles and knees. With the IK fixed, the spheres cannot reproduce them; with the legs' kinematics

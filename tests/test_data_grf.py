@@ -24,6 +24,7 @@ def test_appendix_lists_grf_files(shared_data):
     assert len(_grf_files(shared_data)) == 36  # 12 DM, 9 OpenCap, 2 Rajagopal, 1 gait2392, 12 RCNL
 
 
+@pytest.mark.slow
 def test_peak_vertical_force_per_channel_matches_appendix_a(shared_data):
     """Every GRF file of Appendix A: max |Fy| per channel, as the README states it (0.1 N rounding)."""
     for rel in _grf_files(shared_data):

@@ -59,6 +59,7 @@ finite = st.floats(allow_nan=False, allow_infinity=False, width=64)
 label = st.from_regex(r"[A-Za-z_][A-Za-z0-9_/]{0,20}", fullmatch=True).filter(lambda s: s.lower() != "time")
 
 
+@pytest.mark.slow
 @settings(max_examples=60, deadline=None)
 @given(n=st.integers(1, 12), labels=st.lists(label, min_size=1, max_size=6, unique=True),
        data=st.data(), degrees=st.booleans())

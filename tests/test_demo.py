@@ -69,6 +69,8 @@ def _trial(folder: Path):
     return problem, trial
 
 
+@pytest.mark.solve
+@pytest.mark.slow
 def test_synthetic_grf_is_consistent_with_synthetic_kinematics(demo_run):
     result, _, _ = demo_run
     problem, trial = _trial(result.folder)
@@ -85,6 +87,8 @@ def test_synthetic_grf_is_consistent_with_synthetic_kinematics(demo_run):
     assert np.all(rms_pct < 12.0), f"pelvis residual force RMS {rms_pct} % BW"
 
 
+@pytest.mark.solve
+@pytest.mark.slow
 def test_synthetic_trial_has_one_complete_right_stance(demo_run):
     result, _, _ = demo_run
     _, trial = _trial(result.folder)
@@ -97,6 +101,8 @@ def test_synthetic_trial_has_one_complete_right_stance(demo_run):
     assert 0.9 < peak_bw < 3.0
 
 
+@pytest.mark.solve
+@pytest.mark.slow
 def test_kam_solve_succeeds_and_lowers_both_kam_peaks(demo_run):
     result, _, _ = demo_run
     summary = json.loads((result.folder / "kam" / "summary.json").read_text())
@@ -106,6 +112,8 @@ def test_kam_solve_succeeds_and_lowers_both_kam_peaks(demo_run):
     assert "KAM peaks" in demo.headline(result) and "→" in demo.headline(result)
 
 
+@pytest.mark.solve
+@pytest.mark.slow
 def test_outputs_exist(demo_run):
     result, _, _ = demo_run
     folder = result.folder
@@ -116,6 +124,8 @@ def test_outputs_exist(demo_run):
     assert json.loads((folder / "synthesis.json").read_text())["success"]
 
 
+@pytest.mark.solve
+@pytest.mark.slow
 def test_no_shared_file_read_and_no_absolute_paths(demo_run):
     result, opened, _ = demo_run
     assert opened, "the recording of opened files did not work"
@@ -125,6 +135,8 @@ def test_no_shared_file_read_and_no_absolute_paths(demo_run):
     assert str(result.folder) not in (result.folder / "demo_summary.json").read_text()
 
 
+@pytest.mark.solve
+@pytest.mark.slow
 def test_time_budget(demo_run):
     _, _, elapsed = demo_run
     assert elapsed < BUDGET_S
@@ -136,6 +148,8 @@ def _vertical_grf(folder: Path):
     return grf.time, {side: grf.data[:, grf.labels.index(f"ground_force_{side[0]}_vy")] for side in ("right", "left")}
 
 
+@pytest.mark.solve
+@pytest.mark.slow
 def test_swing_foot_clears_the_floor(demo_run):
     result, _, _ = demo_run
     time, vertical = _vertical_grf(result.folder)
@@ -150,6 +164,8 @@ def test_swing_foot_clears_the_floor(demo_run):
         assert peak <= SWING_FORCE_MAX_N, f"{side} swing foot carries {peak:.0f} N"
 
 
+@pytest.mark.solve
+@pytest.mark.slow
 def test_heel_strike_peak_and_kfm_are_physiological(demo_run):
     result, _, _ = demo_run
     problem, trial = _trial(result.folder)
@@ -169,6 +185,8 @@ def test_heel_strike_peak_and_kfm_are_physiological(demo_run):
     assert max(kfm) <= KFM_PEAK_MAX_NM, f"synthetic trial's KFM peaks {kfm} N·m"
 
 
+@pytest.mark.solve
+@pytest.mark.slow
 def test_headline_reports_the_outcome_against_the_simulated_baseline(demo_run):
     result, _, _ = demo_run
     summary = json.loads((result.folder / "kam" / "summary.json").read_text())

@@ -54,6 +54,7 @@ def _inputs(model, kernel, rng):
     return rng.normal(0, 0.3, nx), rng.normal(0, 0.3, kernel.size1_in(1)), par
 
 
+@pytest.mark.slow
 def test_scaled_member_solves_on_the_first_members_compile(family, tmp_path):
     first, scaled = family
     assert not np.allclose(family_constants(first), family_constants(scaled))
@@ -82,6 +83,7 @@ def test_scaled_member_solves_on_the_first_members_compile(family, tmp_path):
                              - np.array(own["jacobian"](x, ref, par)[1]))) > 1e-3
 
 
+@pytest.mark.slow
 def test_auto_mode_builds_in_the_background_then_uses_the_compile(family, tmp_path):
     """'auto' on an empty cache: the SX VM now and one background build; once it is done, the compiled kernels
     (a second request meanwhile starts no second build)."""

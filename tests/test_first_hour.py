@@ -82,6 +82,7 @@ def test_3_help_describes_every_command_and_its_defaults(capsys):
 
 
 # ---- 4. progress line, ipopt.log, --quiet, --verbose ---------------------------------------------------------
+@pytest.mark.solve
 def test_4_progress_reports_every_iteration():
     """Rosenbrock with a circle constraint: the callback sees every iteration, its last objective is the solver's
     and its infeasibility the constraint's violation there."""
@@ -103,6 +104,8 @@ def _solve_cli(capsys, out, *extra):
     return code, capsys.readouterr()
 
 
+@pytest.mark.solve
+@pytest.mark.slow
 def test_4_each_warning_is_printed_once(shared_data, tmp_path, capsys):
     """Without --quiet the build's description prints its warnings (before the solve); the result then adds only
     the solve's own, so that every warning of summary.json is on the terminal exactly once."""
@@ -113,6 +116,8 @@ def test_4_each_warning_is_printed_once(shared_data, tmp_path, capsys):
     assert sorted(warned) == sorted(f"warning: {w}" for w in summary["warnings"]) and summary["warnings"]
 
 
+@pytest.mark.solve
+@pytest.mark.slow
 def test_4_5_quiet_run_prints_the_result_line_and_refuses_to_overwrite(shared_data, tmp_path, capsys):
     out = tmp_path / "run"
     code, printed = _solve_cli(capsys, out, "--quiet")
@@ -139,6 +144,8 @@ def test_4_5_quiet_run_prints_the_result_line_and_refuses_to_overwrite(shared_da
     assert code == 1 and (out / "summary.json").stat().st_mtime_ns != stamp
 
 
+@pytest.mark.solve
+@pytest.mark.slow
 def test_4_verbose_shows_ipopts_own_log(shared_data, tmp_path, capfd):
     code = main(["solve", str(GUPTA), "-o", str(tmp_path / "v"), "--verbose", "--set=solver.max_iterations=1"])
     assert code == 1 and "This is Ipopt" in capfd.readouterr().out
@@ -158,6 +165,8 @@ def two_schemes(tmp_path_factory, shared_data):
     return folders, page.read_text()
 
 
+@pytest.mark.solve
+@pytest.mark.slow
 def test_6_report_shows_schemes_of_one_trial_as_designs(two_schemes):
     folders, text = two_schemes
     assert "2 designs" in text and "Means over 2 trial(s)" not in text
@@ -165,6 +174,8 @@ def test_6_report_shows_schemes_of_one_trial_as_designs(two_schemes):
     assert "gupta2022_kam_reduction, trapezoidal" in text and "gupta2022_kam_reduction, hermite-simpson" in text
 
 
+@pytest.mark.solve
+@pytest.mark.slow
 def test_7_pre_is_computed_once_and_the_report_reads_it(two_schemes, shared_data, tmp_path, capsys):
     folders, text = two_schemes
     summaries = [json.loads((f / "summary.json").read_text()) for f in folders]
@@ -190,6 +201,8 @@ def test_7_pre_is_computed_once_and_the_report_reads_it(two_schemes, shared_data
     assert first_right["kam_peaks_nm"] == pytest.approx(summaries[0]["kam_peaks_nm"]["pre"], rel=0.01)
 
 
+@pytest.mark.solve
+@pytest.mark.slow
 def test_11_knee_moment_curves_span_the_trials_stance(two_schemes):
     folders, _ = two_schemes
     result = report.load_result(folders[0])
@@ -234,6 +247,8 @@ def test_9_baseline_notes_the_belt_only_when_given(shared_data, tmp_path, capsys
 
 
 # ---- 10. an event inside the filter's transient ------------------------------------------------------------
+@pytest.mark.solve
+@pytest.mark.slow
 def test_10_heel_strike_inside_the_filter_transient_warns(shared_data, tmp_path, capsys):
     """RCNL's first right heel strike is at 0.150 s: inside a 5 Hz filter's 0.2 s transient, outside a 10 Hz one's
     0.1 s. The warning reaches the terminal and summary.json."""
@@ -251,6 +266,8 @@ def test_10_heel_strike_inside_the_filter_transient_warns(shared_data, tmp_path,
     assert Path(out / "summary.json").is_file()
 
 
+@pytest.mark.solve
+@pytest.mark.slow
 def test_report_shows_every_warning_of_the_runs(two_schemes):
     """issue 18 item 4: the warnings of summary.json reach the report's headline."""
     folders, text = two_schemes
@@ -262,6 +279,7 @@ def test_report_shows_every_warning_of_the_runs(two_schemes):
     assert shown >= 2  # 3 iterations from the IK guess: the stance foot's fit is far from the plates
 
 
+@pytest.mark.solve
 def test_ipopt_exit_message_names_what_ended_the_run(tmp_path):
     """A real Ipopt log: a linear solver whose library this machine lacks (casadi's wheel has no HSL) ends the run
     before its first iteration; the message names the library, not just "Invalid_Option"."""

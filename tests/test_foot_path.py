@@ -143,6 +143,8 @@ def test_offsets_and_offsets_from_exclude_each_other(shared_data, tmp_path):
         load_problem(path)
 
 
+@pytest.mark.solve
+@pytest.mark.slow
 @pytest.mark.parametrize("path", [PROBLEM, INVERSE], ids=["collocation", "inverse"])
 def test_toe_out_target_gives_the_foot_progression_angle(shared_data, tmp_path, path):
     """Must-show (issue 20): a +15° toe-out target on walking1 changes the solution's foot progression angle

@@ -216,6 +216,8 @@ def rcnl_cop(tmp_path_factory, shared_data):
     return results
 
 
+@pytest.mark.solve
+@pytest.mark.slow
 def test_cop_tracking_brings_the_cop_closer_to_the_plates(rcnl_cop, shared_data):
     """Measured 2026-12-17: right 38.5 → 21.8 mm, left 48.6 → 19.5 mm RMS (docs/validation.md)."""
     off, on = (_cop_rms_mm_from_files(rcnl_cop[k][2], shared_data) for k in ("off", "on"))
@@ -226,6 +228,8 @@ def test_cop_tracking_brings_the_cop_closer_to_the_plates(rcnl_cop, shared_data)
         assert on[side] == pytest.approx(rcnl_cop["on"][1]["tracking_quality"]["cop_rms_mm"][side], rel=0.05)
 
 
+@pytest.mark.solve
+@pytest.mark.slow
 def test_stance_foot_fit_warnings(rcnl_cop):
     """issue 18: tracking only, the stance foot's CoP is 38.5 mm RMS from the plates (> 30 mm: warned) and its
     vertical GRF 9.4 % BW (≤ 10 %: not); with CoP tracking (1e4) the CoP is 21.8 mm (not warned) and the vertical

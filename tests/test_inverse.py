@@ -53,6 +53,8 @@ def test_basis_derivatives_are_those_of_the_curve():
     np.testing.assert_allclose(basis.fit(t, noisy, np.arange(t.size) % 5 != 0).ravel(), c, atol=1e-6)
 
 
+@pytest.mark.solve
+@pytest.mark.slow
 def test_cycle_fit_and_sizes_on_the_lab_cycle(rcnl):
     """The designed cycle of the RCNL lab (heel strike 2.235–3.280 s; here 2.24–3.285 s at 20 N) with 101 frames,
     20 coefficients per curve, and fit errors within the papers' (0.26 mm, 0.17°, 4.1 N, 0.75 N·m)."""
@@ -64,6 +66,8 @@ def test_cycle_fit_and_sizes_on_the_lab_cycle(rcnl):
     assert fit["forces_n"] <= 4.1 and fit["free_moments_nm"] <= 0.75
 
 
+@pytest.mark.solve
+@pytest.mark.slow
 def test_jacobian_is_exact(rcnl):
     rng = np.random.default_rng(1)
     c = rcnl.x0 + 1e-3 * rng.normal(size=rcnl.x0.size)
@@ -73,6 +77,8 @@ def test_jacobian_is_exact(rcnl):
     assert np.linalg.norm(numeric - analytic) <= 1e-6 * np.linalg.norm(numeric)
 
 
+@pytest.mark.solve
+@pytest.mark.slow
 def test_without_the_knee_term_the_nominal_is_the_optimum(rcnl):
     """Knee-adduction weight 0: from a perturbed start the optimizer returns the fitted nominal motion."""
     rng = np.random.default_rng(2)
@@ -94,6 +100,8 @@ def test_without_the_knee_term_the_nominal_is_the_optimum(rcnl):
         assert np.abs(solution.reactions[foot].force - nominal.reactions[foot].force).max() <= 1.0
 
 
+@pytest.mark.solve
+@pytest.mark.slow
 def test_mj_inverse_reproduces_the_torques_and_pelvis_residuals(set_1):
     """MuJoCo's mj_inverse on the solution's motion with its ground reactions applied (mj_applyFT on each
     calcaneus) gives the solution's generalized forces, pelvis residual loads included."""
@@ -125,6 +133,8 @@ def test_mj_inverse_reproduces_the_torques_and_pelvis_residuals(set_1):
     assert worst <= 1e-6  # N·m / N
 
 
+@pytest.mark.solve
+@pytest.mark.slow
 def test_paper_002_weight_sets(set_1):
     """Set 1 reduces both KAM peaks less than set 2; the foot path, trunk and residual RMS changes stay below 1
     in the papers' units (their criterion for the weights); the second peaks' reductions are within ±15 points of
@@ -151,6 +161,8 @@ def _cop_change_mm(solution) -> float:
     return 1000 * float(np.abs(change[loaded]).max())
 
 
+@pytest.mark.solve
+@pytest.mark.slow
 def test_ice_walk_without_the_centre_of_pressure_term(set_1):
     """Without the CoP penalty the CoP leaves the foot (foot half-width ~5 cm; paper 001's criterion: measured up
     to 117 mm from its place in the foot) and the KAM falls further."""
@@ -161,6 +173,8 @@ def test_ice_walk_without_the_centre_of_pressure_term(set_1):
     assert max(ice.peaks()["kam"]["post"]) < max(set_1.peaks()["kam"]["post"])
 
 
+@pytest.mark.solve
+@pytest.mark.slow
 def test_hula_walk_with_free_pelvis_translations(set_1):
     """Varying the pelvis horizontal translations too swings the pelvis sideways (measured 44 → 222 mm) and the knee
     comes under it."""
@@ -172,6 +186,8 @@ def test_hula_walk_with_free_pelvis_translations(set_1):
     assert excursion(hula) > 2 * excursion(set_1.nominal())
 
 
+@pytest.mark.solve
+@pytest.mark.slow
 def test_supermodel_walk_without_the_foot_path_term(set_1):
     """Without the foot-path penalty the feet leave their paths (RMS change ~60 mm·deg against 0.3–0.4), the knee
     comes under the body (its lateral offset from the pelvis over the stance 85 → 39–58 mm, measured at 40–200
@@ -192,6 +208,8 @@ def test_supermodel_walk_without_the_foot_path_term(set_1):
     assert max(supermodel.peaks()["kam"]["post"]) < 0.5 * max(set_1.peaks()["kam"]["post"])
 
 
+@pytest.mark.solve
+@pytest.mark.slow
 def test_outputs_are_a_solve_folder_and_report_reads_them(set_1, tmp_path):
     from collocate.reports.report import load_result
     set_1.write(tmp_path)
@@ -218,6 +236,8 @@ def test_errors_name_the_field(shared_data, tmp_path):
         _build(overrides=["model.add_knee_dofs=false"])
 
 
+@pytest.mark.solve
+@pytest.mark.slow
 @pytest.mark.parametrize("solver", ["minpack", "ipopt"])
 def test_the_other_solvers_work_on_the_same_residuals(shared_data, solver):
     """MINPACK and Ipopt (whose MX graph needs the symbolic kernel even when the build compiled it) lower the same

@@ -79,6 +79,7 @@ def zig_only(tmp_path, monkeypatch):
     return tmp_path / "cache" / "kernels"
 
 
+@pytest.mark.slow
 def test_zig_compiles_where_no_system_compiler_is_found(zig_only):
     """Without gcc, cc or clang on the PATH, the ziglang package's C compiler builds the kernel, and it equals
     CasADi's own evaluation."""
@@ -96,6 +97,7 @@ def objdump():
     return shutil.which("objdump")
 
 
+@pytest.mark.slow
 def test_zig_builds_portable_libraries_and_leaves_no_copies(objdump, zig_only, tmp_path, monkeypatch):
     """A zig-built kernel has no debug information, no instructions beyond the architecture's baseline (zig's
     default is this machine's CPU: AVX where it has it, which an older node sharing the cache would not run), and

@@ -88,6 +88,8 @@ def test_a_trial_whose_kinematics_imply_other_knee_moments_is_warned(rms, moment
     assert kinematic_moment_warnings({"interval_s": None}) == []  # no single support in the window
 
 
+@pytest.mark.solve
+@pytest.mark.slow
 def test_the_built_problem_compares_the_plates_with_the_kinematics(shared_data):
     """``trial_residuals["knee_moments_from_kinematics"]`` of a built problem: in mid single support OpenCap subject
     4's plates and kinematics agree on the KAM (measured 3.4 N·m RMS, no KAM warning) where RCNL's do not (11.9 N·m,

@@ -18,6 +18,7 @@ def _rosenbrock_jacobian(x):
     return np.array([[-20.0 * x[0], 10.0], [-1.0, 0.0]])
 
 
+@pytest.mark.solve
 def test_finds_scipys_minimum_of_a_nonlinear_problem():
     """Rosenbrock's residuals from (−1.2, 1): the minimum (1, 1) that SciPy's MINPACK finds."""
     x0 = np.array([-1.2, 1.0])
@@ -27,6 +28,7 @@ def test_finds_scipys_minimum_of_a_nonlinear_problem():
     np.testing.assert_allclose(out["x"], reference.x, atol=1e-6)
 
 
+@pytest.mark.solve
 @pytest.mark.parametrize("seed", [3, 4, 5])
 def test_a_start_at_a_zero_residual_optimum_is_a_success(seed):
     """A linear system J x = b started at its solution, b off by 1e-12 (round-off size): ½|r|² ~ 3e-23 while
@@ -43,6 +45,7 @@ def test_a_start_at_a_zero_residual_optimum_is_a_success(seed):
     np.testing.assert_allclose(out["x"], solution, rtol=0, atol=1e-12)
 
 
+@pytest.mark.solve
 def test_a_jacobian_of_the_wrong_sign_is_a_stall():
     """r(x) = x − 1 with J = −I: every step raises the cost, which stays ½n; that is a failure."""
     residual = lambda x: x - 1.0  # noqa: E731

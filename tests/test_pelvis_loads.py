@@ -46,6 +46,8 @@ def _newton_residual_force(solution, times) -> np.ndarray:
     force = lacking_force(model, fine, q, qd, qdd, plates)
     return np.array([np.interp(times, fine, force[:, i]) for i in range(3)]).T
 
+@pytest.mark.solve
+@pytest.mark.slow
 def test_the_simulation_carries_the_trials_pelvis_residuals(rcnl_prescribed):
     """At every collocation point (trapezoidal and Hermite–Simpson) MuJoCo's ``mj_inverse`` of the solution, minus
     its contact forces and actuator torques, leaves on pelvis_tx/ty/tz the force that Newton's law says the *trial*
@@ -84,6 +86,8 @@ def test_pelvis_loads_refused_where_they_do_not_apply(shared_data):
         load_problem(GUPTA, ["dynamics.pelvis_loads=yes"])
 
 
+@pytest.mark.solve
+@pytest.mark.slow
 @pytest.mark.parametrize("pelvis_loads, at_phase", [("trial_residuals", True), ("none", False)])
 def test_recommended_simulated_baseline_has_the_trials_push_off_kam_peak(pelvis_loads, at_phase, tmp_path,
                                                                          shared_data):

@@ -151,6 +151,7 @@ def test_gupta_file_on_the_rcnl_patient(shared_data, gait3d):
 
 # --- overrides, paths, outputs ---------------------------------------------------------------------------------
 
+@pytest.mark.solve
 def test_set_overrides_any_field_with_yaml_values(tmp_path, monkeypatch):
     path = write_problem(tmp_path / "p")
     other = tmp_path / "elsewhere"
@@ -167,6 +168,7 @@ def test_set_overrides_any_field_with_yaml_values(tmp_path, monkeypatch):
     assert p.solver["linear_solver"] == "ma57" and p.window == Window(start=0.5, end=1.25)
 
 
+@pytest.mark.solve
 def test_yaml_booleans_reach_ipopt_as_its_yes_and_no(tmp_path):
     """YAML reads ``yes`` as a boolean, and Ipopt's yes/no options take the strings: CasADi's own type check
     fails on True (an assertion from inside nlpsol) unless the file reader hands Ipopt "yes"."""
@@ -283,6 +285,7 @@ MISTAKES = {  # kind: (old, new, stage, field, line marker, words the message mu
 }
 
 
+@pytest.mark.solve
 @pytest.mark.parametrize("kind", list(MISTAKES))
 def test_each_mistake_gives_a_one_line_error_naming_file_line_and_field(kind, tmp_path, gait3d):
     old, new, stage, field, marker, words = MISTAKES[kind]

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import casadi as ca
+import pytest
 
 from collocate.formulations.profile import build_profile, format_profile, ipopt_timing
 
@@ -17,6 +18,7 @@ def _rosenbrock(log):
     return solver.stats()
 
 
+@pytest.mark.solve
 def test_timing_table_and_profile_from_a_real_ipopt_log(tmp_path):
     log = tmp_path / "ipopt.log"
     stats = _rosenbrock(log)

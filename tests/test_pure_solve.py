@@ -18,9 +18,10 @@ GUPTA = ROOT / "problems" / "gupta2022_kam_reduction.yaml"
 #: a 30 ms mesh and paper 004's scaled spheres: a quick solve with its simulated baseline
 QUICK = ["mesh.interval_s=0.03", "contact_calibration.enabled=false"]
 
-pytestmark = [pytest.mark.solve, pytest.mark.shared_data]
+pytestmark = [pytest.mark.solve]
 
 
+@pytest.mark.slow
 def test_solve_writes_and_prints_nothing_and_write_writes_the_outputs(tmp_path, shared_data, monkeypatch, capfd):
     empty = tmp_path / "empty"
     empty.mkdir()

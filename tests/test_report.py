@@ -101,6 +101,8 @@ def decode(src: str) -> tuple[str, bytes]:
 
 
 # ---- what the solve writes -------------------------------------------------------------------------------
+@pytest.mark.solve
+@pytest.mark.slow
 def test_solve_writes_model_problem_trial_and_analysis(solved):
     from collocate.model import load_model
 
@@ -117,6 +119,8 @@ def test_solve_writes_model_problem_trial_and_analysis(solved):
 
 
 # ---- the page ---------------------------------------------------------------------------------------------
+@pytest.mark.solve
+@pytest.mark.slow
 def test_every_figure_and_the_animations_are_embedded(report, solved):
     _, _, page = report
     kinds = {}
@@ -139,6 +143,8 @@ def test_every_figure_and_the_animations_are_embedded(report, solved):
     assert len(renderers) == len(solved) and set(renderers) <= {"mujoco", "matplotlib"}
 
 
+@pytest.mark.solve
+@pytest.mark.slow
 def test_numbers_match_summary_json(report, solved):
     _, _, page = report
     stored = summaries(solved)
@@ -171,6 +177,8 @@ def test_numbers_match_summary_json(report, solved):
         assert (key, "mean") in stats_checked and (key, "sd") in stats_checked, key
 
 
+@pytest.mark.solve
+@pytest.mark.slow
 def test_headline_counts_the_trials_with_paper_outcome(report, solved):
     _, text, _ = report
     headline = text.split("<section id='headline'>", 1)[1].split("</section>", 1)[0]
@@ -187,6 +195,8 @@ def test_headline_counts_the_trials_with_paper_outcome(report, solved):
     assert f"higher) against the measured trial: {measured} of {len(stored)} trial(s)" in headline
 
 
+@pytest.mark.solve
+@pytest.mark.slow
 def test_headline_lists_peaks_lever_arm_and_step_width(report):
     _, text, page = report
     headline = text.split("<section id='headline'>", 1)[1].split("</section>", 1)[0]
@@ -198,6 +208,8 @@ def test_headline_lists_peaks_lever_arm_and_step_width(report):
     assert "Frontal-plane GRF lever arm" in headline and "Step width" in headline
 
 
+@pytest.mark.solve
+@pytest.mark.slow
 def test_consistent_critical_coordinates(report, solved):
     _, _, page = report
     sets = [set(s["analysis"]["critical_coordinates"]["critical"]) for s in summaries(solved).values()]
@@ -207,6 +219,8 @@ def test_consistent_critical_coordinates(report, solved):
     assert set(shown.split(", ")) - {"none"} == expected
 
 
+@pytest.mark.solve
+@pytest.mark.slow
 def test_self_contained_without_machine_paths(report, solved):
     _, text, _ = report
     assert "<script" not in text and "<link" not in text
@@ -218,6 +232,8 @@ def test_self_contained_without_machine_paths(report, solved):
         assert f"<section id='{section}'>" in text
 
 
+@pytest.mark.solve
+@pytest.mark.slow
 def test_stick_figure_fallback_without_opengl(solved, monkeypatch):
     """With no usable OpenGL backend the animation falls back to matplotlib and says why."""
     from collocate.reports.animation import animate
@@ -233,6 +249,8 @@ def test_stick_figure_fallback_without_opengl(solved, monkeypatch):
         animate(result.model, result.pre, result.post, "right", renderer="mujoco", frames=2)
 
 
+@pytest.mark.solve
+@pytest.mark.slow
 @pytest.mark.skipif(shutil.which("chromium") is None, reason="chromium (Debian package) is not installed")
 def test_report_renders_in_headless_chromium(report):
     page, _, _ = report

@@ -96,6 +96,8 @@ def _vertical_grf_rms_pct_bw(solution, out):
             for side, (force, _, measured) in _written_and_measured_grf(solution, out).items()}
 
 
+@pytest.mark.solve
+@pytest.mark.slow
 def test_kam_problem_lowers_both_kam_peaks_and_the_first_kfm_peak(rcnl_kam):
     solution, summary, _ = rcnl_kam
     assert summary["status"] == "success"
@@ -104,11 +106,15 @@ def test_kam_problem_lowers_both_kam_peaks_and_the_first_kfm_peak(rcnl_kam):
     assert kfm["post"][0] <= 1.05 * kfm["pre"][0]
 
 
+@pytest.mark.solve
+@pytest.mark.slow
 def test_kam_problem_does_not_raise_the_second_kfm_peak(rcnl_kam):
     kfm = rcnl_kam[1]["kfm_peaks_nm"]
     assert kfm["post"][1] <= 1.05 * kfm["pre"][1]
 
 
+@pytest.mark.solve
+@pytest.mark.slow
 def test_opencap_kam_problem_lowers_both_kam_peaks_and_the_first_kfm_peak(opencap_kam):
     solution, summary, _ = opencap_kam
     assert summary["status"] == "success"
@@ -117,6 +123,8 @@ def test_opencap_kam_problem_lowers_both_kam_peaks_and_the_first_kfm_peak(openca
     assert kfm["post"][0] <= 1.05 * kfm["pre"][0]
 
 
+@pytest.mark.solve
+@pytest.mark.slow
 def test_kfm_bound_holds_both_kfm_peaks_on_opencap(tmp_path_factory, shared_data):
     """`bounds.knee_flexion_moment_max_pct: 105` (not paper 004) on the trial where paper 004's penalties raise
     the second KFM peak: the solve still succeeds and lowers both KAM peaks, and the knee flexion moment that
@@ -135,6 +143,8 @@ def test_kfm_bound_holds_both_kfm_peaks_on_opencap(tmp_path_factory, shared_data
     assert peaks[1] > 0.9 * kfm["pre"][1]  # the bound is what holds it: without it the peak is 23.6 N·m
 
 
+@pytest.mark.solve
+@pytest.mark.slow
 def test_recommended_problem_on_opencap(tmp_path_factory, shared_data):
     """problems/kam_reduction.yaml on OpenCap walking1's right stance, where paper 004's file raises the second KFM
     peak (18.1 → 23.6 N·m, docs/validation.md): both KAM peaks lower than the simulated baseline's and the
@@ -157,6 +167,8 @@ def test_recommended_problem_on_opencap(tmp_path_factory, shared_data):
     assert summary["paper_outcome"]["kfm_peaks_within_5_pct"] == [True, True]
 
 
+@pytest.mark.solve
+@pytest.mark.slow
 def test_tracking_without_knee_penalties_follows_the_data(rcnl_tracking, rcnl_tracking_generic_contact):
     """Paper 004's formulation (no GRF term) with the participant-fitted spheres: joint angles within 2° RMS of IK,
     the stance foot's vertical GRF within 11 % BW RMS over the window, and both feet at least 3 % BW closer to
@@ -172,6 +184,8 @@ def test_tracking_without_knee_penalties_follows_the_data(rcnl_tracking, rcnl_tr
     assert all(rms[foot] < generic[foot] - 3.0 for foot in rms)
 
 
+@pytest.mark.solve
+@pytest.mark.slow
 def test_opencap_tracking_without_knee_penalties_follows_the_data(opencap_tracking):
     """OpenCap walking1 (overground), right stance, fitted spheres: angles within 2° RMS of IK and the stance
     foot's vertical GRF within 10 % BW RMS (measured: 0.64°, 8.5 % BW)."""
@@ -181,11 +195,15 @@ def test_opencap_tracking_without_knee_penalties_follows_the_data(opencap_tracki
     assert _vertical_grf_rms_pct_bw(solution, out)["right"] < 10.0
 
 
+@pytest.mark.solve
+@pytest.mark.slow
 def test_tracking_stance_foot_vertical_grf_within_ten_percent_bw(rcnl_tracking):
     solution, _, out = rcnl_tracking
     assert _vertical_grf_rms_pct_bw(solution, out)[solution.setup.problem.affected_side] < 10.0
 
 
+@pytest.mark.solve
+@pytest.mark.slow
 def test_tracking_quality_reports_the_written_ground_reactions(rcnl_tracking):
     """summary.json["tracking_quality"]: vertical and horizontal GRF (% BW) and CoP (mm) RMS differences per foot
     equal those recomputed from grf.mot against the trial's force plates (read again from the trial files)."""
@@ -202,6 +220,8 @@ def test_tracking_quality_reports_the_written_ground_reactions(rcnl_tracking):
         assert quality["cop_rms_mm"][side] == pytest.approx(cop_mm, rel=1e-3)
 
 
+@pytest.mark.solve
+@pytest.mark.slow
 def test_contact_calibration_is_reported_and_fits_the_trial(rcnl_tracking):
     """summary.json["contact_calibration"]: the fit under the trial's IK improves the vertical GRF by an order of
     magnitude (the scaled spheres sit 2–3 cm inside the floor in mid-stance), and model.xml carries the moved
@@ -240,6 +260,8 @@ def _within(trial: float, simulated: float) -> bool:
     return abs(simulated - trial) <= max(0.15 * abs(trial), 3.0)
 
 
+@pytest.mark.solve
+@pytest.mark.slow
 def test_cop_in_the_contact_fit_brings_the_tracking_kam_to_the_trials(tmp_path_factory, rcnl_tracking):
     """issue 18: with the plates' CoP in the contact fit (``cop_weight`` 0.01, as problems/kam_reduction.yaml),
     tracking only, both KAM peaks and the first KFM peak are within 15 % / 3 N·m of the trial's own (its inverse
@@ -262,6 +284,8 @@ def test_cop_in_the_contact_fit_brings_the_tracking_kam_to_the_trials(tmp_path_f
     assert cop < cop_vertical_only - 5.0  # mm (measured 27 against 38)
 
 
+@pytest.mark.solve
+@pytest.mark.slow
 def test_grf_tracking_brings_vertical_grf_within_ten_percent_bw(tmp_path_factory, shared_data):
     solution, summary, out = _solve(tmp_path_factory, "rcnl_grf", NO_KNEE_PENALTIES + ["goals.grf_tracking.weight=100"])
     assert summary["status"] == "success"
@@ -270,6 +294,8 @@ def test_grf_tracking_brings_vertical_grf_within_ten_percent_bw(tmp_path_factory
     assert max(rms.values()) < 10.0  # each foot (measured 6.8 / 7.9 % BW)
 
 
+@pytest.mark.solve
+@pytest.mark.slow
 @pytest.mark.parametrize("fixture", ["rcnl_kam", "opencap_kam"])
 def test_independent_mujoco_check_at_mesh_points(fixture, request):
     _, summary, _ = request.getfixturevalue(fixture)
@@ -277,6 +303,8 @@ def test_independent_mujoco_check_at_mesh_points(fixture, request):
     assert mesh["pelvis_force_rms_n"] <= 1.0 and mesh["pelvis_moment_rms_nm"] <= 1.0
 
 
+@pytest.mark.solve
+@pytest.mark.slow
 def test_condensed_hermite_simpson_optimum_is_the_separated_forms(rcnl_kam_hs):
     """The default (condensed) Hermite–Simpson NLP and the separated form, which keeps the midpoint q, u, e as
     variables with their interpolation rows as constraints, pose the same problem: started at the condensed
@@ -297,6 +325,8 @@ def test_condensed_hermite_simpson_optimum_is_the_separated_forms(rcnl_kam_hs):
     assert result.objective == pytest.approx(solution.objective, rel=1e-5)
 
 
+@pytest.mark.solve
+@pytest.mark.slow
 def test_hermite_simpson_warm_start_multipliers_are_the_optimums(rcnl_kam_hs):
     """The multipliers the trapezoidal warm start hands Hermite–Simpson (dynamics rows: a quadrature weight times
     a multiplier density, Simpson's weights at the mesh points and midpoints) against the Hermite–Simpson optimum's
@@ -322,6 +352,8 @@ def test_hermite_simpson_warm_start_multipliers_are_the_optimums(rcnl_kam_hs):
     assert np.linalg.norm(mapped_defects - defects) < 0.25 * np.linalg.norm(defects)
 
 
+@pytest.mark.solve
+@pytest.mark.slow
 def test_hermite_simpson_midpoint_residuals_are_smaller(rcnl_kam, rcnl_kam_hs):
     trap = rcnl_kam[1]["consistency"]["midpoint"]
     hs = rcnl_kam_hs[1]["consistency"]["midpoint"]
@@ -330,6 +362,8 @@ def test_hermite_simpson_midpoint_residuals_are_smaller(rcnl_kam, rcnl_kam_hs):
     assert hs["pelvis_moment_rms_nm"] < trap["pelvis_moment_rms_nm"]
 
 
+@pytest.mark.solve
+@pytest.mark.slow
 def test_trial_residuals_obey_newtons_second_law(rcnl_kam):
     """summary.json["trial_residuals"]: the pelvis residual force of the trial's own inverse dynamics, checked
     per ground axis against Newton's second law for the whole body, computed independently: model mass × the
@@ -352,6 +386,8 @@ def test_trial_residuals_obey_newtons_second_law(rcnl_kam):
         np.sqrt(sum(reported[c]["rms"] ** 2 for c in ("pelvis_tx", "pelvis_ty", "pelvis_tz"))))
 
 
+@pytest.mark.solve
+@pytest.mark.slow
 @pytest.mark.parametrize("fixture", ["rcnl_kam", "opencap_kam"])
 def test_summary_and_headline_state_paper_outcome(fixture, request):
     """summary.json["paper_outcome"] and the printed headline agree with the peaks: both KAM peaks lower and
@@ -373,6 +409,8 @@ def test_summary_and_headline_state_paper_outcome(fixture, request):
     assert ("bounds.knee_flexion_moment_max_pct" in line) == (not all(outcome["kfm_peaks_within_5_pct"]))
 
 
+@pytest.mark.solve
+@pytest.mark.slow
 def test_summary_has_the_documented_keys(rcnl_kam):
     _, summary, out = rcnl_kam
     for key in ("status", "iterations", "objective_terms", "kam_peaks_nm", "kfm_peaks_nm", "build_seconds",
@@ -388,6 +426,8 @@ def test_summary_has_the_documented_keys(rcnl_kam):
     assert "/work/" not in (out / "summary.json").read_text()  # no machine-specific absolute paths
 
 
+@pytest.mark.solve
+@pytest.mark.slow
 def test_profile_accounts_for_the_solve(rcnl_kam):
     """summary.json["profile"]: evaluations of the five NLP functions (CasADi's counts), MUMPS from Ipopt's own
     timing table; the parts add up to the solve time and the stages to the build time."""
@@ -406,6 +446,8 @@ def test_profile_accounts_for_the_solve(rcnl_kam):
     assert set(profile["build"]["stages"]) == {"problem and data", "transcription", "solver setup"}
 
 
+@pytest.mark.solve
+@pytest.mark.slow
 @requires_opensim
 def test_outputs_read_back_with_opensim(rcnl_kam):
     solution, _, out = rcnl_kam
@@ -424,6 +466,8 @@ def test_outputs_read_back_with_opensim(rcnl_kam):
     assert tables["states.sto"]["labels"][: solution.model.n] == list(solution.model.coordinate_names)
 
 
+@pytest.mark.solve
+@pytest.mark.slow
 def test_failed_solve_writes_outputs_and_names_violated_constraints(tmp_path, shared_data):
     out = tmp_path / "failed"
     problem = load_problem(GUPTA, ["solver.max_iterations=2"])
@@ -434,6 +478,8 @@ def test_failed_solve_writes_outputs_and_names_violated_constraints(tmp_path, sh
     assert (out / "states.sto").is_file() and (out / "knee_moments.sto").is_file()
 
 
+@pytest.mark.solve
+@pytest.mark.slow
 def test_model_without_knee_adduction_reports_the_grf_kam(tmp_path, shared_data):
     """An .osim imported without --add-knee-dofs (no knee_adduction coordinate): the solve still writes every
     output, with the KAM as the ground reactions' moment about the knee. Its trial peaks agree with the
@@ -452,6 +498,8 @@ def test_model_without_knee_adduction_reports_the_grf_kam(tmp_path, shared_data)
         assert grf_peak == pytest.approx(id_peak, rel=0.08)
 
 
+@pytest.mark.solve
+@pytest.mark.slow
 def test_simulated_baseline_is_the_tracking_only_solve(rcnl_kam, rcnl_tracking):
     """issue 18 item 1: the KAM solve's simulated baseline (the same OCP with the knee penalties taken off inside
     the formulation) equals an independent tracking-only solve posed from the problem file

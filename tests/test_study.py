@@ -147,6 +147,8 @@ def test_participant_level_takes_the_five_highest_kam_trials(tmp_path):
 
 # ---- warm starts and baseline reuse -----------------------------------------------------------------------------
 
+@pytest.mark.solve
+@pytest.mark.slow
 def test_warm_start_from_a_solution_and_reused_baseline(tmp_path, shared_data):
     """Started from its own solution, a solve ends within a few iterations (Ipopt re-enters the barrier) at the
     same optimum; a reused simulated baseline
@@ -166,6 +168,8 @@ def test_warm_start_from_a_solution_and_reused_baseline(tmp_path, shared_data):
 
 # ---- running: failures, resume after SIGKILL, Dask -----------------------------------------------------------------
 
+@pytest.mark.solve
+@pytest.mark.slow
 def test_failed_jobs_are_recorded_and_the_rest_completes(tmp_path, shared_data, capsys):
     """A window with no complete stance, a belt given for an overground trial and a belt far from the
     treadmill's own estimate fail with the trial and the field named; the good job succeeds; exit status 1."""
@@ -198,6 +202,8 @@ def three_stances(tmp_path_factory, shared_data):
     return path, folder / "clean"
 
 
+@pytest.mark.solve
+@pytest.mark.slow
 def test_sigkill_mid_study_then_rerun_runs_only_the_unfinished_jobs(three_stances, tmp_path):
     path, clean = three_stances
     out = tmp_path / "killed"
@@ -219,6 +225,8 @@ def test_sigkill_mid_study_then_rerun_runs_only_the_unfinished_jobs(three_stance
     _same(_results(out), _results(clean))
 
 
+@pytest.mark.solve
+@pytest.mark.slow
 def test_dask_local_cluster_gives_the_process_pools_results(three_stances, tmp_path, shared_data):
     pytest.importorskip("distributed")
     path, clean = three_stances

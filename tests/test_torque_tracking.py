@@ -96,6 +96,8 @@ def opencap_tracking(tmp_path_factory, shared_data):
     return out
 
 
+@pytest.mark.solve
+@pytest.mark.slow
 def test_recommended_simulated_baseline_reproduces_the_trials_knee_moment_peaks(opencap_tracking):
     """Issue 18's test of the simulated baseline, on one trial: each of the four knee-moment peaks (KAM 1/2, KFM
     1/2) within 15 % or 3 N·m of the trial's own (its inverse dynamics with the force plates; tests/test_baseline.py
@@ -112,6 +114,8 @@ def test_recommended_simulated_baseline_reproduces_the_trials_knee_moment_peaks(
     assert not _within(kfm["pre"][1], kfm["post"][1]), kfm
 
 
+@pytest.mark.solve
+@pytest.mark.slow
 def test_recommended_simulated_baseline_shares_the_weight_between_the_feet_as_the_plates(opencap_tracking):
     """The stance foot's vertical GRF against the plates (read back from grf.mot and the raw GRF file, as
     tests/test_solve_real.py does): measured 6.0 % BW RMS as shipped against 11.5 without the torque goals."""

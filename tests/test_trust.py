@@ -6,6 +6,7 @@ from __future__ import annotations
 import types
 
 import numpy as np
+import pytest
 
 from collocate.gait.mechanics import peak_phases
 from collocate.gait.trust import peak_phase_warnings, unfinished_baseline_warnings, untracked_change_warnings
@@ -56,6 +57,7 @@ def test_a_simulated_peak_at_another_phase_warns():
     assert len(found) == 1 and "second KAM peak lies at 50 % of the stance, the trial's at 75 %" in found[0]
 
 
+@pytest.mark.slow
 def test_simulated_peaks_at_the_trials_phases_do_not_warn():
     t = np.linspace(0.0, 1.0, 401)
     trial, simulated = (peak_phases(t, _two_humps(t, at), 0.0, 1.0) for at in (0.75, 0.80))
