@@ -160,6 +160,7 @@ def compare(files, output_dir, overrides=(), *, reference=None, reference_offset
             entries[name] = cmp.formulation_entry(results[name], name)
         else:
             entries[name] = {"status": "error", "error": error}
+        entries[name]["problem"] = problems[name].name  # the problem file's name: what the page labels it by
     first = next(iter(problems.values()))
     data = {"problems": {name: os.path.basename(p.source) for name, p in problems.items()},
             "overrides": _shareable(overrides), "affected_side": first.affected_side,
@@ -178,7 +179,7 @@ def compare(files, output_dir, overrides=(), *, reference=None, reference_offset
             series["realized"] = curves
     out.mkdir(parents=True, exist_ok=True)
     (out / "compare.json").write_text(json.dumps(data, indent=2, default=_json_number))
-    images = cmp.figure_images(series, first.affected_side)
+    images = cmp.figure_images(series, first.affected_side, {n: p.name for n, p in problems.items()})
     (out / "compare.html").write_text(cmp.html_page(data, images), encoding="utf-8")
     return Compared(data, cmp.text_table(data), ok, out)
 
@@ -243,9 +244,12 @@ def realize_inverse(collocation: Problem, overrides, out: Path, options: dict, o
     folder.mkdir(parents=True, exist_ok=True)
     step = write_design_ik(inverse_dir / "states.sto", folder / REALIZED_IK)
     mesh = max(collocation.mesh_interval_s, step)
+    # tracking only (the collocation problem's knee penalties, KFM ceiling and baseline start off): it starts from
+    # the data, as a simulated baseline does
     common = [f"model={(out / 'collocation' / 'model.xml').resolve()}", "contact_calibration.enabled=false",
               "goals.effort.factors={}", "bounds.knee_flexion_moment_max_pct=null",
-              "bounds.knee_flexion_moment_reference=trial", f"window={{start_s: {hs!r}, end_s: {end!r}}}",
+              "bounds.knee_flexion_moment_reference=trial", "initial_guess.states=data",
+              f"window={{start_s: {hs!r}, end_s: {end!r}}}",
               f"mesh.interval_s={mesh!r}"]
     design = [f"trial.ik={(folder / REALIZED_IK).resolve()}", f"trial.grf={(inverse_dir / 'grf.mot').resolve()}",
               "trial.mapping=r=right,l=left", "trial.filter.cutoff_hz=null"]

@@ -175,3 +175,21 @@ def test_a_second_compare_into_the_same_folder_is_refused(coarse_compare, capsys
     code = main(["compare", str(COLLOCATION), str(INVERSE), *COARSE, "-o", str(out)])
     assert code == 2 and "--overwrite" in capsys.readouterr().err
     assert (out / "compare.json").stat().st_mtime_ns == before
+
+
+@pytest.mark.solve
+@pytest.mark.slow
+def test_the_recommended_problem_compares_and_labels_each_column_by_its_problem(tmp_path, shared_data):
+    """Issue 43 item 11: with problems/kam_reduction.yaml (which starts its design from the simulated baseline)
+    the realized-design check ran its tracking solves with that start and failed ("simulated_baseline needs the
+    simulated baseline solved"); and the page called the recommended problem "collocation (paper 004)"."""
+    out = tmp_path / "recommended"
+    code = main(["compare", str(ROOT / "problems" / "kam_reduction.yaml"), str(INVERSE), *COARSE, "-o", str(out)])
+    data = json.loads((out / "compare.json").read_text())
+    assert data["inverse_realized"]["status"] == "success", data["inverse_realized"]["status"]
+    statuses = [e["status"] for e in data["formulations"].values()]  # the coarse inverse may stop at its limit
+    assert code == (0 if all(s == "success" for s in statuses) else 1)
+    assert data["formulations"]["collocation"]["problem"] == "kam_reduction"
+    assert data["formulations"]["inverse"]["problem"] == "fregly2007_set1"
+    page = (out / "compare.html").read_text()
+    assert "collocation: kam_reduction" in page and "paper 004" not in page

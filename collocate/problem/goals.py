@@ -309,10 +309,11 @@ def _loaded_cop_misfit(point: Point, k: int, cx, cz):
 
 def _measured_cop(trial, side: str, times) -> tuple[np.ndarray, np.ndarray]:
     """(CoP (N, 3) m, ground frame, 0 where unloaded; ρ (N,) = 1/F_y² in 1/N² where the plate under ``side``
-    carries more than :data:`COP_MIN_LOAD_N`, else 0) of the trial at ``times`` (s)."""
+    carries more than :data:`COP_MIN_LOAD_N` and the CoP is defined, else 0) of the trial at ``times`` (s). A time
+    between an unloaded sample (CoP nan) and a loaded one has a resampled force but no CoP: unloaded here."""
     measured = trial.ground_reaction(side, times)
     fy = measured.force[:, VERTICAL_AXIS]
-    loaded = fy > COP_MIN_LOAD_N
+    loaded = (fy > COP_MIN_LOAD_N) & np.isfinite(measured.cop).all(axis=1)
     cop = np.where(loaded[:, None], measured.cop, 0.0)
     return cop, np.where(loaded, 1.0 / np.where(loaded, fy, 1.0) ** 2, 0.0)
 

@@ -381,7 +381,8 @@ ROWS = (
 
 def table_rows(compare: dict) -> tuple[list[str], list[list[str]]]:
     """(column names, rows of cells) of compare.json: one column per formulation, then the reference."""
-    columns = dict(compare.get("formulations", {}))
+    columns = {(f"{name}: {e['problem']}" if e.get("problem") else name): e
+               for name, e in compare.get("formulations", {}).items()}
     if compare.get("reference"):
         columns["reference"] = compare["reference"]
     rows = []
@@ -422,23 +423,27 @@ def text_table(compare: dict) -> str:
 
 
 # ---- the page ------------------------------------------------------------------------------------------------
-def figure_images(series: dict, side: str) -> list:
+def figure_images(series: dict, side: str, problems: dict | None = None) -> list:
     """[(title, PNG)] of the series' curves over the stance (``series``: name → :func:`motion_curves` dict;
-    "measured" first): knee moments, key coordinates, the affected foot's ground reaction."""
+    "measured" first): knee moments, key coordinates, the affected foot's ground reaction. ``problems``:
+    formulation → its problem's name, which labels its curves."""
     if not series:
         return []
+    styles = {name: (*figures.COMPARE_SERIES.get(name, (None, "-"))[:2], f"{name}: {problem}")
+              for name, problem in (problems or {}).items()}
     percent = stance_times((0.0, 1.0))[0]
     pick = lambda key: {n: c[key] for n, c in series.items()}  # noqa: E731
     names = [n for n in next(iter(series.values()))["q_deg"]]
     coordinate = lambda n: {k: c["q_deg"][n] for k, c in series.items() if n in c["q_deg"]}  # noqa: E731
     return [("External knee moments over the affected stance (N·m)", figures.to_png(figures.overlay_figure(
                 percent, [("Knee adduction moment (KAM)", "external KAM (N·m)", pick("kam")),
-                          ("Knee flexion moment (KFM)", "external KFM (N·m)", pick("kfm"))]))),
+                          ("Knee flexion moment (KFM)", "external KFM (N·m)", pick("kfm"))], series=styles))),
             ("Key coordinates over the affected stance (deg)", figures.to_png(figures.overlay_figure(
-                percent, [(n, f"{n} (deg)", coordinate(n)) for n in names], ncols=3))),
+                percent, [(n, f"{n} (deg)", coordinate(n)) for n in names], ncols=3, series=styles))),
             (f"Ground reaction of the {side} foot (N, ground frame)", figures.to_png(figures.overlay_figure(
                 percent, [("Vertical", "vertical GRF (N)", pick("grf_vertical_n")),
-                          ("Mediolateral", "mediolateral GRF (N, + right)", pick("grf_mediolateral_n"))])))]
+                          ("Mediolateral", "mediolateral GRF (N, + right)", pick("grf_mediolateral_n"))],
+                series=styles)))]
 
 
 def html_page(compare: dict, images: list) -> str:

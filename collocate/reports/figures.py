@@ -189,8 +189,8 @@ def tradeoff_figure(points):
 
 
 #: the series of a comparison (``collocate compare``): colour, line style, legend label
-COMPARE_SERIES = {"measured": (PRE, "-", "measured trial"), "collocation": (POST, "-", "collocation (paper 004)"),
-                  "inverse": ("#2e8b57", "-", "inverse (paper 002)"), "reference": ("#8e44ad", "-", "reference"),
+COMPARE_SERIES = {"measured": (PRE, "-", "measured trial"), "collocation": (POST, "-", "collocation"),
+                  "inverse": ("#2e8b57", "-", "inverse"), "reference": ("#8e44ad", "-", "reference"),
                   "realized": ("#7f8c8d", "--", "collocation tracking the inverse design")}
 
 
