@@ -67,7 +67,7 @@ def measured_kam(problem) -> Measured:
     """The problem's trial's KAM from its inverse dynamics with the plates (:func:`reference.trial_knee_moments`,
     as a solve's ``pre``), with its two peaks over the affected stance inside the window."""
     model = load_problem_model(problem)
-    trial = load_problem_trial(problem)
+    trial = load_problem_trial(problem, model)
     start, end = window_times(problem, trial)
     grid = np.linspace(start, end, GRID_POINTS)
     kam = trial_knee_moments(model, trial, grid, problem.filter, problem.affected_side)["kam"]

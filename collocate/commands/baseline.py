@@ -9,7 +9,8 @@ from ..gait.baseline import (FilterSpec, baseline_inverse_dynamics, load_baselin
                                  stance_lines, write_outputs)
 from ..data import DataWarning, load_trial
 from ..data.processing import DEFAULT_CUTOFF_HZ, DEFAULT_ORDER
-from ..errors import display_path
+from ..errors import CollocateError, display_path
+from ..gait.mass import mass_mismatch
 
 
 def _cutoff(text: str):
@@ -27,7 +28,10 @@ def add_arguments(parser) -> None:
     parser.add_argument("--mapping", help="channel→foot, e.g. 2=right,1=left (default: channel names, else CoP)")
     parser.add_argument("--external-loads", help="OpenSim ExternalLoads XML giving the channel→foot mapping")
     parser.add_argument("-o", "--output", required=True, help="output folder")
-    parser.add_argument("--mass-kg", type=float, help="participant mass (kg); default: the model's total mass")
+    parser.add_argument("--mass-kg", type=float,
+                        help="participant mass (kg); default: the model's total mass. More than 15 %% from the "
+                             "plates' mean vertical force over whole gait cycles, or more than 30 %% from the "
+                             "model's total mass, is an error")
     parser.add_argument("--height-m", type=float, help="participant height (m), for the %%BW·Ht columns")
     parser.add_argument("--cutoff-hz", type=_cutoff, default=DEFAULT_CUTOFF_HZ,
                         help=f"low-pass cutoff of the coordinates (Hz; default {DEFAULT_CUTOFF_HZ:g}, as a problem "
@@ -55,6 +59,10 @@ def run(args) -> int:
         trial = load_trial(args.ik, args.grf, args.mapping, external_loads=args.external_loads,
                            mass_kg=args.mass_kg, height_m=args.height_m, threshold_n=args.load_threshold_n)
     model, mjcf = load_baseline_model(args.model)
+    if args.mass_kg is not None:
+        mismatch = mass_mismatch(args.mass_kg, trial, model.total_mass, args.threshold_n, display_path(args.model))
+        if mismatch:
+            raise CollocateError(mismatch, where="--mass-kg")
     settings = FilterSpec(args.cutoff_hz, args.filter_order, args.filter)
     result = baseline_inverse_dynamics(model, trial, settings, args.mass_kg, args.height_m, args.threshold_n)
     paths = write_outputs(result, mjcf, args.output)

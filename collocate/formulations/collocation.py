@@ -267,7 +267,7 @@ def build(problem: Problem, *, parallel: str = "thread", threads: int = DEFAULT_
         problem = resolve(problem, model)
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always", DataWarning)
-        trial = load_problem_trial(problem)
+        trial = load_problem_trial(problem, model)
     for other in (w for w in caught if not issubclass(w.category, DataWarning)):
         warnings.warn_explicit(other.message, other.category, other.filename, other.lineno)
     start, end = check_against_trial(problem, trial)

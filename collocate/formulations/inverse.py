@@ -396,7 +396,7 @@ def build(problem: Problem, verbose: bool = True, compile_kernels: bool | str | 
         raise problem_error(problem, "goals.torque_tracking", "a goal of the collocation formulation; the inverse "
                             "formulation tracks the nominal torques with inverse.weights.control_torques")
     model = load_problem_model(problem)
-    trial = load_problem_trial(problem)
+    trial = load_problem_trial(problem, model)
     problem = resolve(problem, model)
     _check_model(problem, model)
     settings = problem.inverse

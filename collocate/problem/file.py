@@ -3,7 +3,8 @@
 1. :func:`load_problem` — parse (line numbers from ``yaml.compose`` marks), apply ``--set`` overrides, validate
    against :data:`~collocate.problem.schema.SCHEMA`, resolve paths relative to the problem file, fill defaults.
 2. :func:`resolve` — expand coordinate / actuator patterns against a model and check them.
-3. :func:`check_against_trial` — check the mesh and the window against the trial data.
+3. :func:`load_problem_trial` — load the trial, checking the participant's mass against its plates and the model;
+   :func:`check_against_trial` — check the mesh and the window against the trial data.
 
 Every error is a one-line :class:`ProblemError` naming the file, the line (or the ``--set``) and the field.
 """
@@ -27,6 +28,7 @@ from ..conventions import SIDE_SUFFIX
 from ..data import load_trial, parse_mapping
 from ..data.processing import FilterSpec
 from ..errors import DataError, ProblemError, display_path
+from ..gait.mass import mass_mismatch
 from .goals import goals_from_spec, unserved_goal
 from .inverse import InverseSettings
 from .ipopt_options import ipopt_option_problem, ipopt_value
@@ -617,10 +619,18 @@ def load_problem_model(problem: Problem) -> Model:
     return load_model(problem.model)
 
 
-def load_problem_trial(problem: Problem):
-    """The :class:`~collocate.data.Trial` of ``problem`` (IK, GRF, mapping, mass, height, event threshold)."""
-    return load_trial(problem.ik, problem.grf, problem.mapping or None, mass_kg=problem.mass_kg,
-                      height_m=problem.height_m, threshold_n=problem.event_threshold_n)
+def load_problem_trial(problem: Problem, model: Model | None = None):
+    """The :class:`~collocate.data.Trial` of ``problem`` (IK, GRF, mapping, mass, height, event threshold), its
+    ``participant.mass_kg`` checked against the plates and, given ``model``, the model's total mass
+    (:func:`collocate.gait.mass.mass_mismatch`): a mass that does not fit is a :class:`ProblemError` at that
+    field."""
+    trial = load_trial(problem.ik, problem.grf, problem.mapping or None, mass_kg=problem.mass_kg,
+                       height_m=problem.height_m, threshold_n=problem.event_threshold_n)
+    mismatch = mass_mismatch(problem.mass_kg, trial, None if model is None else model.total_mass,
+                             problem.event_threshold_n, display_path(problem.model))
+    if mismatch:
+        raise problem_error(problem, "participant.mass_kg", mismatch)
+    return trial
 
 
 def window_times(problem: Problem, trial) -> tuple[float, float]:

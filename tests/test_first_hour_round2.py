@@ -1,0 +1,88 @@
+"""A new user's first hour, second round (issue 43): one test per stumble, each failing on the behaviour that was
+reported and passing now. The numbers in the test names are the issue's items."""
+
+from __future__ import annotations
+
+import re
+
+import pytest
+import yaml
+
+from collocate.cli import main
+from collocate.data import load_trial, model_mass_kg
+from collocate.errors import ProblemError
+from collocate.gait.mass import mass_mismatch, plate_mass_kg
+from collocate.problem import load_problem
+from collocate.problem.file import load_problem_model, load_problem_trial
+
+from .conftest import ROOT
+
+GUPTA = ROOT / "problems" / "gupta2022_kam_reduction.yaml"
+TWELVE = ROOT / "studies" / "twelve_trials.yaml"
+OPENCAP = "opencap_subject4/"
+OPENCAP_WALKING1 = [f"model.path=../shared/data/{OPENCAP}Models/optimized_scale_and_markers.osim",
+                    f"trial.ik=../shared/data/{OPENCAP}IK/walking1_ik.mot",
+                    f"trial.grf=../shared/data/{OPENCAP}ID/walking1_grf.mot", "trial.mapping=1=right,2=left",
+                    "trial.belt_velocity_m_s=null", "participant.height_m=1.68", "participant.affected_side=left"]
+
+
+# ---- 1. a participant mass that fits neither the plates nor the model -----------------------------------------
+@pytest.mark.parametrize("mass_kg", [62600, 31.3])
+def test_1_a_mass_in_grams_or_halved_is_an_error_naming_the_field_and_both_masses(shared_data, mass_kg,
+                                                                                  monkeypatch):
+    """OpenCap subject 4 weighs 62.6 kg (its model's body masses sum to that, ../shared/data/README.md): 62600 (grams)
+    and 31.3 kg are errors at participant.mass_kg that give both masses; 62.6 kg loads."""
+    monkeypatch.chdir(ROOT)
+    problem = load_problem(GUPTA, OPENCAP_WALKING1 + [f"participant.mass_kg={mass_kg}"])
+    model = load_problem_model(problem)
+    with pytest.raises(ProblemError) as caught:
+        load_problem_trial(problem, model)
+    message = str(caught.value)
+    assert "--set, field 'participant.mass_kg'" in message
+    assert f"{mass_kg:g} kg" in message and "62.6 kg" in message, message
+    fits = load_problem(GUPTA, OPENCAP_WALKING1 + ["participant.mass_kg=62.6"])
+    assert load_problem_trial(fits, model).mass_kg == 62.6
+
+
+def test_1_the_plates_give_the_body_mass_over_whole_cycles(shared_data, tmp_path, capsys):
+    """RCNL's treadmill trial (72.8 kg, 4 gait cycles on the belts): a mass in grams is an error naming the plates'
+    implied mass, within 2 % of 72.8 kg, for a problem file without the model's mass to compare and for
+    ``collocate baseline --mass-kg``."""
+    data = shared_data / "rcnl_knee_oa"
+    ik = data / "experimental/Trial12_Gait_IK_results_filtered.mot"
+    grf = data / "experimental/Trial12_Gait_forces_filtered.mot"
+    trial = load_trial(ik, grf, "2=right,1=left", mass_kg=72800)
+    message = mass_mismatch(72800, trial)
+    implied = float(re.search(r"implies ([\d.]+) kg", message).group(1))
+    assert implied == pytest.approx(72.8, rel=0.02), message
+    problem = load_problem(GUPTA, ["participant.mass_kg=72800"])
+    with pytest.raises(ProblemError, match=r"field 'participant\.mass_kg'.*72800 kg.*implies 7\d\.\d+ kg"):
+        load_problem_trial(problem)
+    code = main(["baseline", "--model", str(data / "models/Full_Body_Walking_Model-Post_JMP.osim"), "--ik", str(ik),
+                 "--grf", str(grf), "--mapping", "2=right,1=left", "-o", str(tmp_path / "id"), "--mass-kg", "72800"])
+    err = capsys.readouterr().err
+    assert code == 2 and "--mass-kg" in err and "72800 kg" in err and "72.8 kg" in err, err
+    assert not (tmp_path / "id").exists()
+
+
+def _twelve_trials():
+    """(participant, trial, mass kg, model .osim, IK, GRF, mapping) of studies/twelve_trials.yaml."""
+    study = yaml.safe_load(TWELVE.read_text())
+    base = TWELVE.parent
+    return [(p["name"], t["name"], p["mass_kg"], (base / p["model"]).resolve(), (base / t["ik"]).resolve(),
+             (base / t["grf"]).resolve(), t["mapping"]) for p in study["participants"] for t in p["trials"]]
+
+
+@pytest.mark.filterwarnings("ignore::collocate.data.DataWarning")  # Rajagopal's header, not the masses
+def test_1_the_twelve_shared_trials_fit_their_documented_masses(shared_data):
+    """The documented masses of the twelve trials fit their plates and their models: the check never fires; RCNL's
+    and gait2392's plates (whole cycles on the plates) imply their documented masses within 2 %."""
+    rows = _twelve_trials()
+    assert len(rows) == 12
+    implied = {}
+    for participant, name, mass, model, ik, grf, mapping in rows:
+        trial = load_trial(ik, grf, mapping, mass_kg=mass)
+        assert mass_mismatch(mass, trial, model_mass_kg(model)) is None, (participant, name)
+        implied[participant, name] = plate_mass_kg(trial)[0]
+    assert implied["rcnl_knee_oa", "stance0"] == pytest.approx(72.8, rel=0.02)
+    assert implied["gait2392_subject01", "walk1"] == pytest.approx(72.6, rel=0.02)
