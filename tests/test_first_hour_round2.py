@@ -86,3 +86,18 @@ def test_1_the_twelve_shared_trials_fit_their_documented_masses(shared_data):
         implied[participant, name] = plate_mass_kg(trial)[0]
     assert implied["rcnl_knee_oa", "stance0"] == pytest.approx(72.8, rel=0.02)
     assert implied["gait2392_subject01", "walk1"] == pytest.approx(72.6, rel=0.02)
+
+
+# ---- 3. (issue item 3) model-info on an .osim ----------------------------------------------------------------
+def test_3_model_info_on_an_osim_says_how_to_import_it(tmp_path, capsys):
+    osim = tmp_path / "walker.osim"
+    osim.write_text("<?xml version='1.0'?><OpenSimDocument Version='40000'><Model name='walker'/></OpenSimDocument>")
+    assert main(["model-info", str(osim)]) == 2
+    err = capsys.readouterr().err
+    assert "collocate import-osim walker.osim -o walker.xml [--add-knee-dofs]" in err, err
+    assert "solve" in err and "baseline" in err and "XML Error" not in err
+    renamed = tmp_path / "walker_opensim.xml"  # an OpenSim file named .xml: MuJoCo's own error is replaced too
+    renamed.write_text(osim.read_text())
+    assert main(["model-info", str(renamed)]) == 2
+    err = capsys.readouterr().err
+    assert "collocate import-osim walker_opensim.xml" in err and "Unrecognized XML model type" not in err, err

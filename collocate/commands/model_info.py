@@ -9,7 +9,8 @@ from .. import load_model
 
 
 def add_arguments(parser):
-    parser.add_argument("model", help="MJCF model file")
+    parser.add_argument("model", help="MJCF model file (an OpenSim .osim: import it first with collocate "
+                                      "import-osim)")
     parser.add_argument("--json", action="store_true", help="print one JSON object instead of tables")
 
 

@@ -387,7 +387,8 @@ def point_load(point, force, free_moment=(0.0, 0.0, 0.0)) -> np.ndarray:
 
 
 def load_model(source: str | os.PathLike) -> Model:
-    """Compile an MJCF file (path) or MJCF text (a string starting with '<') into a :class:`Model`."""
+    """Compile an MJCF file (path) or MJCF text (a string starting with '<') into a :class:`Model`. An OpenSim
+    model (.osim) is an error that says how to import it."""
     text = os.fspath(source)
     if isinstance(source, str) and text.lstrip().startswith("<"):
         path = None
@@ -396,13 +397,27 @@ def load_model(source: str | os.PathLike) -> Model:
         path = Path(text)
         if not path.is_file():
             raise ModelError("model file not found", path)
+        if path.suffix.lower() == ".osim":
+            raise ModelError(_osim_hint(path), path)
         loader = lambda: mujoco.MjModel.from_xml_path(str(path))  # noqa: E731
     try:
         mj = loader()
     except ValueError as exc:  # MuJoCo reports compile errors as ValueError with element and line
         message = " ".join(str(exc).split())
+        if "OpenSimDocument" in message:
+            raise ModelError(_osim_hint(path), path) from None
         raise ModelError(f"MJCF does not compile: {message}", path) from None
     return Model(mj, path, text if path is None else None)
+
+
+def _osim_hint(path: Path | None) -> str:
+    """How to use an OpenSim model where an MJCF is expected."""
+    name = path.name if path is not None else "MODEL.osim"
+    output = "MODEL.xml" if path is None else f"{path.stem}_mjcf.xml" if path.suffix.lower() == ".xml" \
+        else f"{path.stem}.xml"
+    return (f"an OpenSim model, not an MJCF: import it with `collocate import-osim {name} -o {output} "
+            "[--add-knee-dofs]`, or give the .osim to `collocate solve` (the problem file's model) or "
+            "`collocate baseline --model`, which import it on the fly")
 
 
 # ---- readers of the compiled arrays --------------------------------------------------------------------
