@@ -4,6 +4,7 @@ reported and passing now. The numbers in the test names are the issue's items.""
 from __future__ import annotations
 
 import re
+import types
 
 import pytest
 import yaml
@@ -11,6 +12,8 @@ import yaml
 from collocate.cli import main
 from collocate.data import load_trial, model_mass_kg
 from collocate.errors import ProblemError
+from collocate.formulations.inverse import InverseSolution
+from collocate.formulations.solution import Solution
 from collocate.gait.mass import mass_mismatch, plate_mass_kg
 from collocate.problem import load_problem
 from collocate.problem.file import load_problem_model, load_problem_trial
@@ -101,3 +104,45 @@ def test_3_model_info_on_an_osim_says_how_to_import_it(tmp_path, capsys):
     assert main(["model-info", str(renamed)]) == 2
     err = capsys.readouterr().err
     assert "collocate import-osim walker_opensim.xml" in err and "Unrecognized XML model type" not in err, err
+
+
+# ---- 7. the result line names the reference of every change -----------------------------------------------------
+def _peaks(pre, post):
+    return {"pre": list(pre), "post": list(post)}
+
+
+def _collocation_solution(baseline: bool, met: bool):
+    """A stand-in with what :meth:`Solution.headline` reads: KAM 40/30 → 30/25 N·m, KFM 50/40 → 51/41 N·m (within
+    +5 %) or → 60/41 N·m (+20 %), against the simulated baseline when ``baseline``."""
+    kfm_post = (51.0, 41.0) if met else (60.0, 41.0)
+    peaks = {"kam_peaks_nm": _peaks((45, 35), (30, 25)), "kfm_peaks_nm": _peaks((52, 42), kfm_post)}
+    versus = {"kam_peaks_nm": _peaks((40, 30), (30, 25)), "kfm_peaks_nm": _peaks((50, 40), kfm_post)}
+    sources = [{"source": "foot_progression_angle", "kam_change_nm": [-6.0, -3.0]},
+               {"source": "trunk_pelvis", "kam_change_nm": [-3.0, -2.0]}]
+    return types.SimpleNamespace(
+        peak_summary=lambda: peaks, versus_simulated=lambda: versus if baseline else None,
+        attribution=lambda: sources if baseline else None, status="Solve_Succeeded", success=True, iterations=20,
+        solve_seconds=3.0, build_seconds=2.0, solver_message="",
+        setup=types.SimpleNamespace(problem=types.SimpleNamespace(kfm_max_pct=5.0)))
+
+
+def test_7_the_result_line_names_the_reference_of_every_change():
+    line = Solution.headline(_collocation_solution(baseline=True, met=True))
+    assert ("both KAM peaks below the simulated baseline's, KFM peaks within +5 % of the simulated baseline's"
+            in line), line
+    assert "the KAM change from the simulated baseline's comes mostly from foot progression angle" in line
+    line = Solution.headline(_collocation_solution(baseline=True, met=False))
+    assert "not paper 004's outcome against the simulated baseline" in line, line
+    line = Solution.headline(_collocation_solution(baseline=False, met=True))
+    assert "both KAM peaks below the trial's, KFM peaks within +5 % of the trial's" in line, line
+    assert "simulated baseline" not in line
+    for line in [Solution.headline(_collocation_solution(b, m)) for b in (True, False) for m in (True, False)]:
+        for verdict in re.findall(r"(?:lower|below|within \+5 %)[^;,]*", line):
+            assert "'s" in verdict, (verdict, line)
+    inverse = types.SimpleNamespace(
+        peaks=lambda: {"kam": {"pre": [45, 35], "nominal": [40, 30], "post": [30, 25]},
+                       "kfm": {"pre": [52, 42], "nominal": [50, 40], "post": [51, 41]}},
+        status="success", success=True, iterations=12, solve_seconds=1.0, solver="ipopt",
+        setup=types.SimpleNamespace(build_seconds=2.0))
+    line = InverseSolution.headline(inverse)
+    assert "both KAM peaks below the nominal fit's, KFM peaks within +5 % of the nominal fit's" in line, line

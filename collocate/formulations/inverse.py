@@ -45,7 +45,7 @@ from ..gait.reference import trial_kinematics, trial_knee_moments, trial_reactio
 from .collocation import walking_surface_velocity
 from .fourier import PolynomialFourier
 from .least_squares import levenberg_marquardt
-from .solution import (analysis_or_error, check_output_folder, outcome, paper_outcome, versions,
+from .solution import (analysis_or_error, check_output_folder, outcome, outcome_words, paper_outcome, versions,
                        write_grf, write_knee_moments, write_model_and_problem, write_states, write_trial)
 
 #: coordinates whose curves are always prescribed (fitted, not varied): the arms
@@ -730,12 +730,17 @@ class InverseSolution:
         return {k: rms(k) for k in WEIGHT_KEYS}
 
     def headline(self) -> str:
+        """The result line: status, iterations, times; the KAM and KFM peaks against the nominal fit (the
+        formulation without the design) and paper 004's outcome against it, the KAM against the measured trial."""
         peaks = self.peaks()
         fmt = lambda p, a, b: f"{p[a][0]:.1f}/{p[a][1]:.1f} → {p[b][0]:.1f}/{p[b][1]:.1f} N·m"  # noqa: E731
+        versus = {f"{m}_peaks_nm": {"pre": peaks[m]["nominal"], "post": peaks[m]["post"]} for m in peaks}
+        verdict = outcome_words(paper_outcome(versus), "the nominal fit") if self.success else \
+            f"no solution ({self.status}): the outputs are the solver's last iterate, not a result"
         return (f"{self.status} after {self.iterations} iterations in {self.solve_seconds:.1f} s "
                 f"(build {self.setup.build_seconds:.1f} s, {self.solver}); against the nominal fit: KAM "
-                f"{fmt(peaks['kam'], 'nominal', 'post')}, KFM {fmt(peaks['kfm'], 'nominal', 'post')}; against the "
-                f"measured trial: KAM {fmt(peaks['kam'], 'pre', 'post')}")
+                f"{fmt(peaks['kam'], 'nominal', 'post')}, KFM {fmt(peaks['kfm'], 'nominal', 'post')}; {verdict}; "
+                f"against the measured trial: KAM {fmt(peaks['kam'], 'pre', 'post')}")
 
     def summary(self) -> dict:
         """summary.json: the collocation solve's keys (status, peaks, paper_outcome, analysis, outcome,

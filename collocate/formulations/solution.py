@@ -296,7 +296,7 @@ class Solution:
         fmt = lambda p: f"{p['pre'][0]:.1f}/{p['pre'][1]:.1f} → {p['post'][0]:.1f}/{p['post'][1]:.1f} N·m"  # noqa: E731
         versus = self.versus_simulated()
         result = paper_outcome(versus or peaks)
-        verdict = "both KAM peaks lower, KFM peaks within +5 %" if result["met"] else "not paper 004's outcome"
+        verdict = outcome_words(result, "the simulated baseline" if versus is not None else "the trial")
         if not all(result["kfm_peaks_within_5_pct"]) and self.setup.problem.kfm_max_pct is None:
             verdict += " (bounds.knee_flexion_moment_max_pct bounds the KFM peaks)"
         head = (f"{self.status} after {self.iterations} iterations in {self.solve_seconds:.1f} s "
@@ -307,7 +307,8 @@ class Solution:
         measured = f"KAM {fmt(peaks['kam_peaks_nm'])}, KFM {fmt(peaks['kfm_peaks_nm'])}"
         if versus is None:
             return f"{head}; against the measured trial: {measured}; {verdict}"
-        sources = f"; the KAM change comes mostly from {cues.describe_sources(self.attribution())}" \
+        sources = (f"; the KAM change from the simulated baseline's comes mostly from "
+                   f"{cues.describe_sources(self.attribution())}") \
             if self.success and self.attribution() else ""
         return (f"{head}; against the simulated baseline (same model, contact and mesh, knee penalties off): KAM "
                 f"{fmt(versus['kam_peaks_nm'])}, KFM {fmt(versus['kfm_peaks_nm'])}; {verdict}{sources}; against the "
@@ -323,6 +324,14 @@ def _cues_or_none(model, motion, side: str, threshold_n: float, first_peak_s: fl
 
 
 KFM_TOLERANCE = 1.05  # paper 004 / issue 5: no KFM peak more than 5 % above the trial's
+
+
+def outcome_words(result: dict, reference: str) -> str:
+    """Paper 004's outcome (:func:`paper_outcome`) in the result line's words, naming its ``reference`` ("the
+    simulated baseline", "the trial", "the nominal fit")."""
+    if result["met"]:
+        return f"both KAM peaks below {reference}'s, KFM peaks within +5 % of {reference}'s"
+    return f"not paper 004's outcome against {reference}"
 
 
 def paper_outcome(peaks: dict) -> dict:
