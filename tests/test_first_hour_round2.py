@@ -9,6 +9,7 @@ import types
 import pytest
 import yaml
 
+from collocate import load_model
 from collocate.cli import main
 from collocate.data import load_trial, model_mass_kg
 from collocate.errors import ProblemError
@@ -18,7 +19,7 @@ from collocate.gait.mass import mass_mismatch, plate_mass_kg
 from collocate.problem import load_problem
 from collocate.problem.file import load_problem_model, load_problem_trial
 
-from .conftest import ROOT
+from .conftest import MODELS, ROOT
 
 GUPTA = ROOT / "problems" / "gupta2022_kam_reduction.yaml"
 TWELVE = ROOT / "studies" / "twelve_trials.yaml"
@@ -146,3 +147,13 @@ def test_7_the_result_line_names_the_reference_of_every_change():
         setup=types.SimpleNamespace(build_seconds=2.0))
     line = InverseSolution.headline(inverse)
     assert "both KAM peaks below the nominal fit's, KFM peaks within +5 % of the nominal fit's" in line, line
+
+
+# ---- 12. repr of an imported model ----------------------------------------------------------------------------
+def test_12_repr_of_an_imported_model_names_its_osim(shared_data, monkeypatch):
+    monkeypatch.chdir(ROOT)
+    problem = load_problem(GUPTA)  # RCNL's Full_Body_Walking_Model-Post_JMP.osim, imported on the fly
+    text = repr(load_problem_model(problem))
+    assert text.startswith("Model(Full_Body_Walking_Model-Post_JMP.osim, imported: ") and "<string>" not in text
+    assert repr(load_model(MODELS / "gait3d.xml")).startswith("Model(models/gait3d.xml: ")
+    assert repr(load_model((MODELS / "gait3d.xml").read_text())).startswith("Model(<string>: ")

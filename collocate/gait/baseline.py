@@ -59,7 +59,7 @@ def load_baseline_model(path, add_knee_dofs: bool = True) -> tuple[Model, str]:
         raise ModelError("model file not found", path)
     if path.suffix.lower() == ".osim":
         report = import_osim(path, add_knee_dofs=add_knee_dofs)
-        return load_model(report.mjcf), report.mjcf
+        return load_model(report.mjcf, origin=path), report.mjcf
     return load_model(path), path.read_text(encoding="utf-8")
 
 

@@ -349,7 +349,7 @@ def with_sphere_offsets(model: Model, offsets: dict) -> Model:
             raise ModelError(f"contact calibration: no geom named '{name}'", model.source)
         pos = np.array([float(v) for v in geoms[name].get("pos", "0 0 0").split()]) + np.asarray(offset, float)
         geoms[name].set("pos", " ".join(repr(float(v)) for v in pos))
-    moved = load_model(ElementTree.tostring(root, encoding="unicode"))
+    moved = load_model(ElementTree.tostring(root, encoding="unicode"), origin=model.origin)
     expected = {s.name: np.asarray(s.position) + np.asarray(offsets.get(s.name, 0.0)) for s in model.contact_spheres}
     for s in moved.contact_spheres:  # geom positions must be body-frame positions (no <frame> in between)
         if not np.allclose(s.position, expected[s.name], atol=1e-9):

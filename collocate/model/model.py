@@ -25,7 +25,7 @@ from . import dynamics
 from .contact import ContactSphere, sphere_contact
 from ..conventions import SIDES
 from .couplings import SPLINE_PREFIX, Coupling, PiecewiseCubic
-from ..errors import ModelError
+from ..errors import ModelError, display_path
 from .spatial import clean, quat_to_mat
 
 CONTACT_PREFIX = "contact_"
@@ -59,10 +59,13 @@ class Actuator:
 class Model:
     """Immutable description of a compiled MJCF model. Build with :func:`load_model`."""
 
-    def __init__(self, mjmodel: mujoco.MjModel, source: str | os.PathLike | None = None, xml: str | None = None):
+    def __init__(self, mjmodel: mujoco.MjModel, source: str | os.PathLike | None = None, xml: str | None = None,
+                 origin: str | os.PathLike | None = None):
         self._mj = mjmodel
         self.source = None if source is None else os.fspath(source)
         self.xml = xml  # the MJCF text when the model was loaded from a string
+        #: the file the model came from: its MJCF file, or the .osim (or MJCF) its text was made from; None for text
+        self.origin = os.fspath(origin) if origin is not None else self.source
         self.joints = _scalar_joints(mjmodel, self.source)
         self.couplings = _couplings(mjmodel, self.joints, self.source)
         dependent = {c.dependent for c in self.couplings}
@@ -114,7 +117,9 @@ class Model:
             raise ModelError(f"no body named '{name}'", self.source) from None
 
     def __repr__(self) -> str:
-        name = os.path.basename(self.source) if self.source else "<string>"
+        name = display_path(self.origin) if self.origin else "<string>"
+        if self.source is None and name.lower().endswith(".osim"):
+            name += ", imported"
         return (f"Model({name}: {self.n} coordinates, {len(self.couplings)} couplings, {len(self.actuators)} "
                 f"actuators, {len(self.contact_spheres)} contact spheres, {self.total_mass:.2f} kg)")
 
@@ -386,9 +391,10 @@ def point_load(point, force, free_moment=(0.0, 0.0, 0.0)) -> np.ndarray:
     return np.concatenate([np.cross(point, force) + free_moment, force], axis=-1)
 
 
-def load_model(source: str | os.PathLike) -> Model:
-    """Compile an MJCF file (path) or MJCF text (a string starting with '<') into a :class:`Model`. An OpenSim
-    model (.osim) is an error that says how to import it."""
+def load_model(source: str | os.PathLike, origin: str | os.PathLike | None = None) -> Model:
+    """Compile an MJCF file (path) or MJCF text (a string starting with '<') into a :class:`Model`; ``origin``:
+    the file the text was made from (an imported .osim), named by ``repr``. An OpenSim model (.osim) is an error
+    that says how to import it."""
     text = os.fspath(source)
     if isinstance(source, str) and text.lstrip().startswith("<"):
         path = None
@@ -407,7 +413,7 @@ def load_model(source: str | os.PathLike) -> Model:
         if "OpenSimDocument" in message:
             raise ModelError(_osim_hint(path), path) from None
         raise ModelError(f"MJCF does not compile: {message}", path) from None
-    return Model(mj, path, text if path is None else None)
+    return Model(mj, path, text if path is None else None, origin)
 
 
 def _osim_hint(path: Path | None) -> str:

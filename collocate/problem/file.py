@@ -615,7 +615,7 @@ def resolve(problem: Problem, model) -> Problem:
 def load_problem_model(problem: Problem) -> Model:
     """The problem's model: an MJCF, or an .osim imported with the problem's import options."""
     if str(problem.model).lower().endswith(".osim"):
-        return load_model(import_osim(problem.model, **problem.import_options).mjcf)
+        return load_model(import_osim(problem.model, **problem.import_options).mjcf, origin=problem.model)
     return load_model(problem.model)
 
 
