@@ -3,9 +3,13 @@ reported and passing now. The numbers in the test names are the issue's items.""
 
 from __future__ import annotations
 
+import html
+import json
 import re
 import types
+from pathlib import Path
 
+import numpy as np
 import pytest
 import yaml
 
@@ -18,6 +22,7 @@ from collocate.formulations.solution import Solution
 from collocate.gait.mass import mass_mismatch, plate_mass_kg
 from collocate.problem import load_problem
 from collocate.problem.file import load_problem_model, load_problem_trial
+from collocate.study import load_study, run_study
 
 from .conftest import MODELS, ROOT
 
@@ -157,3 +162,50 @@ def test_12_repr_of_an_imported_model_names_its_osim(shared_data, monkeypatch):
     assert text.startswith("Model(Full_Body_Walking_Model-Post_JMP.osim, imported: ") and "<string>" not in text
     assert repr(load_model(MODELS / "gait3d.xml")).startswith("Model(models/gait3d.xml: ")
     assert repr(load_model((MODELS / "gait3d.xml").read_text())).startswith("Model(<string>: ")
+
+
+# ---- 9. the study keeps every job's warnings --------------------------------------------------------------------
+def _study(folder: Path, data: Path) -> Path:
+    rcnl = "rcnl_knee_oa/experimental/Trial12_Gait_"
+    trial = {"name": "s0", "ik": str(data / f"{rcnl}IK_results_filtered.mot"),
+             "grf": str(data / f"{rcnl}forces_filtered.mot"), "mapping": "2=right,1=left",
+             "belt_velocity_m_s": [-1.2, 0, 0], "window": {"stance": 0}}
+    study = {"name": "warned", "problems": [str(GUPTA)], "simulated_baseline": False,
+             "set": ["mesh.interval_s=0.03", "contact_calibration.enabled=false"],
+             "participants": [{"name": "rcnl", "model": str(data / "rcnl_knee_oa/models/"
+                                                                  "Full_Body_Walking_Model-Post_JMP.osim"),
+                               "mass_kg": 72.8, "height_m": 1.70, "affected_side": "right", "trials": [trial]}]}
+    path = folder / "warned.yaml"
+    path.write_text(yaml.safe_dump(study, sort_keys=False))
+    return path
+
+
+def test_9_study_json_and_report_carry_each_jobs_warnings(shared_data, tmp_path):
+    """A finished job of an earlier run (its job.json without warnings) is reused: study.json and report.html show
+    the warnings of its summary.json."""
+    study = load_study(_study(tmp_path, shared_data))
+    (job,) = study.jobs
+    folder = tmp_path / "out" / job.result_dir()
+    folder.mkdir(parents=True)
+    warned = ["the left heel strike at 0.030 s is inside the filter's transient", "contact calibration <limits>"]
+    (folder / "summary.json").write_text(json.dumps({"status": "success", "warnings": warned}))
+    (folder / "job.json").write_text(json.dumps({"participant": "rcnl", "trial": "s0", "problem": job.problem,
+                                                 "variant": {}, "key": job.key, "status": "success",
+                                                 "seconds": 1.0}))
+    run = run_study(study, tmp_path / "out", workers=1, progress=False)
+    (record,) = json.loads(run.study_json.read_text())["jobs"]
+    assert record["cached"] and record["warnings"] == warned
+    page = run.report.read_text()
+    assert "1 with warnings" in page
+    assert all(html.escape(w) in page for w in warned)
+
+
+@pytest.mark.slow
+@pytest.mark.solve
+def test_9_a_solved_jobs_warnings_reach_study_json(shared_data, tmp_path):
+    """The same job solved (30 ms mesh, no simulated baseline): its record's warnings are its summary.json's."""
+    run = run_study(load_study(_study(tmp_path, shared_data)), tmp_path / "out", workers=1, progress=False)
+    (record,) = json.loads(run.study_json.read_text())["jobs"]
+    summary = json.loads((tmp_path / "out" / record["result_dir"] / "summary.json").read_text())
+    assert record["status"] == "success" and not record["cached"]
+    assert record["warnings"] == summary["warnings"] and np.size(summary["warnings"]) > 0

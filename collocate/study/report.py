@@ -1,8 +1,8 @@
-"""``DIR/report.html`` of a study: the jobs, then one section per participant in the shape of paper 004's Figures
-1–2 (knee-moment peaks per trial: measured, simulated baseline, design; the consistent critical coordinates as
-bars with mean ± SE; step length / width / time, foot progression angle and lever arm, pre vs post), and for
-variants a trade-off plot (KAM reduction of each peak against the joint-angle RMS change, one point per variant).
-Images are embedded; folders are named relative to the study's output folder (no machine paths).
+"""``DIR/report.html`` of a study: the jobs with their warnings, then one section per participant in the shape of
+paper 004's Figures 1–2 (knee-moment peaks per trial: measured, simulated baseline, design; the consistent critical
+coordinates as bars with mean ± SE; step length / width / time, foot progression angle and lever arm, pre vs post),
+and for variants a trade-off plot (KAM reduction of each peak against the joint-angle RMS change, one point per
+variant). Images are embedded; folders are named relative to the study's output folder (no machine paths).
 """
 
 from __future__ import annotations
@@ -34,14 +34,25 @@ def _fmt(stat: dict, scale: float = 1.0, digits: int = 1) -> str:
     return f"{stat['mean'] * scale:.{digits}f}{se}"
 
 
+def _warnings(record) -> str:
+    """A job's warnings (its summary.json's, carried in study.json) as a list; – without any."""
+    found = record.get("warnings") or []
+    if not found:
+        return "–"
+    return "<ul class='warnings'>" + "".join(f"<li>{_e(w)}</li>" for w in found) + "</ul>"
+
+
 def jobs_table(records) -> str:
+    """One row per job: participant, trial, design, status, time, cache, result folder and its warnings."""
     rows = "".join(
         f"<tr><td>{_e(r['participant'])}</td><td>{_e(r['trial'])}</td><td>{_e(design_label(r))}</td>"
         f"<td class='status'>{_e(r['status'])}</td><td>{r.get('seconds', 0.0):.1f}</td>"
-        f"<td>{'yes' if r.get('cached') else 'no'}</td><td>{_e(r.get('result_dir') or '–')}</td></tr>"
+        f"<td>{'yes' if r.get('cached') else 'no'}</td><td>{_e(r.get('result_dir') or '–')}</td>"
+        f"<td>{_warnings(r)}</td></tr>"
         for r in records)
     return ("<table><thead><tr><th>participant</th><th>trial</th><th>problem [variant]</th><th>status</th>"
-            f"<th>seconds</th><th>cached</th><th>result</th></tr></thead><tbody>{rows}</tbody></table>")
+            "<th>seconds</th><th>cached</th><th>result</th><th>warnings</th></tr></thead>"
+            f"<tbody>{rows}</tbody></table>")
 
 
 METRIC_ROWS = [  # (metric, label, scale, digits)
@@ -116,7 +127,9 @@ def build_study_page(study, records, out: Path) -> str:
     entries = participant_summaries(records, out)
     failed = sum(r["status"] != "success" for r in records)
     sections = [f"<section id='jobs'><h2>Jobs</h2><p>{len(records)} job(s): {len(records) - failed} succeeded, "
-                f"{failed} failed, {sum(bool(r.get('cached')) for r in records)} reused from an earlier run.</p>"
+                f"{failed} failed, {sum(bool(r.get('cached')) for r in records)} reused from an earlier run; "
+                f"{sum(bool(r.get('warnings')) for r in records)} with warnings (why a result may not be trusted "
+                "as it stands).</p>"
                 f"{jobs_table(records)}</section>"]
     for participant in study.participants:
         mine = [e for e in entries if e["participant"] == participant]

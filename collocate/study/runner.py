@@ -12,8 +12,9 @@
 * **Failures** are recorded (``status`` is the error) and never stop the study.
 
 ``DIR/study.json`` lists every job under ``jobs`` (``participant``, ``trial``, ``problem``, ``variant``,
-``status``, ``result_dir``, ``cached``, ``seconds``, ...) and the participant level under ``participants``
-(:mod:`collocate.study.summary`); ``DIR/report.html`` is :mod:`collocate.study.report`.
+``status``, ``warnings`` (its ``summary.json["warnings"]``), ``result_dir``, ``cached``, ``seconds``, ...) and the
+participant level under ``participants`` (:mod:`collocate.study.summary`); ``DIR/report.html`` is
+:mod:`collocate.study.report`.
 """
 
 from __future__ import annotations
@@ -65,7 +66,8 @@ def run_job(spec: dict) -> dict:
             solution = built.solve(partial, verbose=False, progress=False, initial_guess=guess,
                                    simulated_baseline=spec["simulated_baseline"])
         summary = json.loads((partial / "summary.json").read_text())
-        record.update(status=summary["status"], iterations=solution.iterations,
+        record.update(status=summary["status"], warnings=list(summary.get("warnings", [])),
+                      iterations=solution.iterations,
                       solve_seconds=solution.solve_seconds, warm_started=guess is not None,
                       baseline_reused=isinstance(spec["simulated_baseline"], str),
                       seconds=time.perf_counter() - t0)
@@ -164,7 +166,11 @@ def _cached(job: Job, out: Path) -> dict | None:
     path = out / job.result_dir() / JOB_FILE
     if job.key is None or not path.is_file():
         return None
-    return {**json.loads(path.read_text()), "cached": True}
+    record = json.loads(path.read_text())
+    if "warnings" not in record:  # a result of an earlier version: its summary.json has them
+        summary = path.parent / "summary.json"
+        record["warnings"] = json.loads(summary.read_text()).get("warnings", []) if summary.is_file() else []
+    return {**record, "cached": True}
 
 
 def _chains(jobs, warm_start: bool) -> list[list[tuple[int, Job]]]:
@@ -280,7 +286,7 @@ def run_study(study: Study, output_dir, workers: int | None = None, scheduler: s
 
 def _base_record(job: Job) -> dict:
     return {"participant": job.participant, "trial": job.trial, "problem": job.problem, "variant": job.variant,
-            "key": job.key, "result_dir": job.result_dir() if job.key else None}
+            "key": job.key, "result_dir": job.result_dir() if job.key else None, "warnings": []}
 
 
 def _error_status(job: Job, study: Study, message: str) -> str:
