@@ -1,0 +1,211 @@
+"""A new user's first hour, second round (issue 43): one test per stumble, each failing on the behaviour that was
+reported and passing now. The numbers in the test names are the issue's items."""
+
+from __future__ import annotations
+
+import html
+import json
+import re
+import types
+from pathlib import Path
+
+import numpy as np
+import pytest
+import yaml
+
+from collocate import load_model
+from collocate.cli import main
+from collocate.data import load_trial, model_mass_kg
+from collocate.errors import ProblemError
+from collocate.formulations.inverse import InverseSolution
+from collocate.formulations.solution import Solution
+from collocate.gait.mass import mass_mismatch, plate_mass_kg
+from collocate.problem import load_problem
+from collocate.problem.file import load_problem_model, load_problem_trial
+from collocate.study import load_study, run_study
+
+from .conftest import MODELS, ROOT
+
+GUPTA = ROOT / "problems" / "gupta2022_kam_reduction.yaml"
+TWELVE = ROOT / "studies" / "twelve_trials.yaml"
+OPENCAP = "opencap_subject4/"
+OPENCAP_WALKING1 = [f"model.path=../shared/data/{OPENCAP}Models/optimized_scale_and_markers.osim",
+                    f"trial.ik=../shared/data/{OPENCAP}IK/walking1_ik.mot",
+                    f"trial.grf=../shared/data/{OPENCAP}ID/walking1_grf.mot", "trial.mapping=1=right,2=left",
+                    "trial.belt_velocity_m_s=null", "participant.height_m=1.68", "participant.affected_side=left"]
+
+
+# ---- 1. a participant mass that fits neither the plates nor the model -----------------------------------------
+@pytest.mark.parametrize("mass_kg", [62600, 31.3])
+def test_1_a_mass_in_grams_or_halved_is_an_error_naming_the_field_and_both_masses(shared_data, mass_kg,
+                                                                                  monkeypatch):
+    """OpenCap subject 4 weighs 62.6 kg (its model's body masses sum to that, ../shared/data/README.md): 62600 (grams)
+    and 31.3 kg are errors at participant.mass_kg that give both masses; 62.6 kg loads."""
+    monkeypatch.chdir(ROOT)
+    problem = load_problem(GUPTA, OPENCAP_WALKING1 + [f"participant.mass_kg={mass_kg}"])
+    model = load_problem_model(problem)
+    with pytest.raises(ProblemError) as caught:
+        load_problem_trial(problem, model)
+    message = str(caught.value)
+    assert "--set, field 'participant.mass_kg'" in message
+    assert f"{mass_kg:g} kg" in message and "62.6 kg" in message, message
+    fits = load_problem(GUPTA, OPENCAP_WALKING1 + ["participant.mass_kg=62.6"])
+    assert load_problem_trial(fits, model).mass_kg == 62.6
+
+
+def test_1_the_plates_give_the_body_mass_over_whole_cycles(shared_data, tmp_path, capsys):
+    """RCNL's treadmill trial (72.8 kg, 4 gait cycles on the belts): a mass in grams is an error naming the plates'
+    implied mass, within 2 % of 72.8 kg, for a problem file without the model's mass to compare and for
+    ``collocate baseline --mass-kg``."""
+    data = shared_data / "rcnl_knee_oa"
+    ik = data / "experimental/Trial12_Gait_IK_results_filtered.mot"
+    grf = data / "experimental/Trial12_Gait_forces_filtered.mot"
+    trial = load_trial(ik, grf, "2=right,1=left", mass_kg=72800)
+    message = mass_mismatch(72800, trial)
+    implied = float(re.search(r"implies ([\d.]+) kg", message).group(1))
+    assert implied == pytest.approx(72.8, rel=0.02), message
+    problem = load_problem(GUPTA, ["participant.mass_kg=72800"])
+    with pytest.raises(ProblemError, match=r"field 'participant\.mass_kg'.*72800 kg.*implies 7\d\.\d+ kg"):
+        load_problem_trial(problem)
+    code = main(["baseline", "--model", str(data / "models/Full_Body_Walking_Model-Post_JMP.osim"), "--ik", str(ik),
+                 "--grf", str(grf), "--mapping", "2=right,1=left", "-o", str(tmp_path / "id"), "--mass-kg", "72800"])
+    err = capsys.readouterr().err
+    assert code == 2 and "--mass-kg" in err and "72800 kg" in err and "72.8 kg" in err, err
+    assert not (tmp_path / "id").exists()
+
+
+def _twelve_trials():
+    """(participant, trial, mass kg, model .osim, IK, GRF, mapping) of studies/twelve_trials.yaml."""
+    study = yaml.safe_load(TWELVE.read_text())
+    base = TWELVE.parent
+    return [(p["name"], t["name"], p["mass_kg"], (base / p["model"]).resolve(), (base / t["ik"]).resolve(),
+             (base / t["grf"]).resolve(), t["mapping"]) for p in study["participants"] for t in p["trials"]]
+
+
+@pytest.mark.filterwarnings("ignore::collocate.data.DataWarning")  # Rajagopal's header, not the masses
+def test_1_the_twelve_shared_trials_fit_their_documented_masses(shared_data):
+    """The documented masses of the twelve trials fit their plates and their models: the check never fires; RCNL's
+    and gait2392's plates (whole cycles on the plates) imply their documented masses within 2 %."""
+    rows = _twelve_trials()
+    assert len(rows) == 12
+    implied = {}
+    for participant, name, mass, model, ik, grf, mapping in rows:
+        trial = load_trial(ik, grf, mapping, mass_kg=mass)
+        assert mass_mismatch(mass, trial, model_mass_kg(model)) is None, (participant, name)
+        implied[participant, name] = plate_mass_kg(trial)[0]
+    assert implied["rcnl_knee_oa", "stance0"] == pytest.approx(72.8, rel=0.02)
+    assert implied["gait2392_subject01", "walk1"] == pytest.approx(72.6, rel=0.02)
+
+
+# ---- 3. (issue item 3) model-info on an .osim ----------------------------------------------------------------
+def test_3_model_info_on_an_osim_says_how_to_import_it(tmp_path, capsys):
+    osim = tmp_path / "walker.osim"
+    osim.write_text("<?xml version='1.0'?><OpenSimDocument Version='40000'><Model name='walker'/></OpenSimDocument>")
+    assert main(["model-info", str(osim)]) == 2
+    err = capsys.readouterr().err
+    assert "collocate import-osim walker.osim -o walker.xml [--add-knee-dofs]" in err, err
+    assert "solve" in err and "baseline" in err and "XML Error" not in err
+    renamed = tmp_path / "walker_opensim.xml"  # an OpenSim file named .xml: MuJoCo's own error is replaced too
+    renamed.write_text(osim.read_text())
+    assert main(["model-info", str(renamed)]) == 2
+    err = capsys.readouterr().err
+    assert "collocate import-osim walker_opensim.xml" in err and "Unrecognized XML model type" not in err, err
+
+
+# ---- 7. the result line names the reference of every change -----------------------------------------------------
+def _peaks(pre, post):
+    return {"pre": list(pre), "post": list(post)}
+
+
+def _collocation_solution(baseline: bool, met: bool):
+    """A stand-in with what :meth:`Solution.headline` reads: KAM 40/30 → 30/25 N·m, KFM 50/40 → 51/41 N·m (within
+    +5 %) or → 60/41 N·m (+20 %), against the simulated baseline when ``baseline``."""
+    kfm_post = (51.0, 41.0) if met else (60.0, 41.0)
+    peaks = {"kam_peaks_nm": _peaks((45, 35), (30, 25)), "kfm_peaks_nm": _peaks((52, 42), kfm_post)}
+    versus = {"kam_peaks_nm": _peaks((40, 30), (30, 25)), "kfm_peaks_nm": _peaks((50, 40), kfm_post)}
+    sources = [{"source": "foot_progression_angle", "kam_change_nm": [-6.0, -3.0]},
+               {"source": "trunk_pelvis", "kam_change_nm": [-3.0, -2.0]}]
+    return types.SimpleNamespace(
+        peak_summary=lambda: peaks, versus_simulated=lambda: versus if baseline else None,
+        attribution=lambda: sources if baseline else None, status="Solve_Succeeded", success=True, iterations=20,
+        solve_seconds=3.0, build_seconds=2.0, solver_message="",
+        setup=types.SimpleNamespace(problem=types.SimpleNamespace(kfm_max_pct=5.0)))
+
+
+def test_7_the_result_line_names_the_reference_of_every_change():
+    line = Solution.headline(_collocation_solution(baseline=True, met=True))
+    assert ("both KAM peaks below the simulated baseline's, KFM peaks within +5 % of the simulated baseline's"
+            in line), line
+    assert "the KAM change from the simulated baseline's comes mostly from foot progression angle" in line
+    line = Solution.headline(_collocation_solution(baseline=True, met=False))
+    assert "not paper 004's outcome against the simulated baseline" in line, line
+    line = Solution.headline(_collocation_solution(baseline=False, met=True))
+    assert "both KAM peaks below the trial's, KFM peaks within +5 % of the trial's" in line, line
+    assert "simulated baseline" not in line
+    for line in [Solution.headline(_collocation_solution(b, m)) for b in (True, False) for m in (True, False)]:
+        for verdict in re.findall(r"(?:lower|below|within \+5 %)[^;,]*", line):
+            assert "'s" in verdict, (verdict, line)
+    inverse = types.SimpleNamespace(
+        peaks=lambda: {"kam": {"pre": [45, 35], "nominal": [40, 30], "post": [30, 25]},
+                       "kfm": {"pre": [52, 42], "nominal": [50, 40], "post": [51, 41]}},
+        status="success", success=True, iterations=12, solve_seconds=1.0, solver="ipopt",
+        setup=types.SimpleNamespace(build_seconds=2.0))
+    line = InverseSolution.headline(inverse)
+    assert "both KAM peaks below the nominal fit's, KFM peaks within +5 % of the nominal fit's" in line, line
+
+
+# ---- 12. repr of an imported model ----------------------------------------------------------------------------
+def test_12_repr_of_an_imported_model_names_its_osim(shared_data, monkeypatch):
+    monkeypatch.chdir(ROOT)
+    problem = load_problem(GUPTA)  # RCNL's Full_Body_Walking_Model-Post_JMP.osim, imported on the fly
+    text = repr(load_problem_model(problem))
+    assert text.startswith("Model(Full_Body_Walking_Model-Post_JMP.osim, imported: ") and "<string>" not in text
+    assert repr(load_model(MODELS / "gait3d.xml")).startswith("Model(models/gait3d.xml: ")
+    assert repr(load_model((MODELS / "gait3d.xml").read_text())).startswith("Model(<string>: ")
+
+
+# ---- 9. the study keeps every job's warnings --------------------------------------------------------------------
+def _study(folder: Path, data: Path) -> Path:
+    rcnl = "rcnl_knee_oa/experimental/Trial12_Gait_"
+    trial = {"name": "s0", "ik": str(data / f"{rcnl}IK_results_filtered.mot"),
+             "grf": str(data / f"{rcnl}forces_filtered.mot"), "mapping": "2=right,1=left",
+             "belt_velocity_m_s": [-1.2, 0, 0], "window": {"stance": 0}}
+    study = {"name": "warned", "problems": [str(GUPTA)], "simulated_baseline": False,
+             "set": ["mesh.interval_s=0.03", "contact_calibration.enabled=false"],
+             "participants": [{"name": "rcnl", "model": str(data / "rcnl_knee_oa/models/"
+                                                                  "Full_Body_Walking_Model-Post_JMP.osim"),
+                               "mass_kg": 72.8, "height_m": 1.70, "affected_side": "right", "trials": [trial]}]}
+    path = folder / "warned.yaml"
+    path.write_text(yaml.safe_dump(study, sort_keys=False))
+    return path
+
+
+def test_9_study_json_and_report_carry_each_jobs_warnings(shared_data, tmp_path):
+    """A finished job of an earlier run (its job.json without warnings) is reused: study.json and report.html show
+    the warnings of its summary.json."""
+    study = load_study(_study(tmp_path, shared_data))
+    (job,) = study.jobs
+    folder = tmp_path / "out" / job.result_dir()
+    folder.mkdir(parents=True)
+    warned = ["the left heel strike at 0.030 s is inside the filter's transient", "contact calibration <limits>"]
+    (folder / "summary.json").write_text(json.dumps({"status": "success", "warnings": warned}))
+    (folder / "job.json").write_text(json.dumps({"participant": "rcnl", "trial": "s0", "problem": job.problem,
+                                                 "variant": {}, "key": job.key, "status": "success",
+                                                 "seconds": 1.0}))
+    run = run_study(study, tmp_path / "out", workers=1, progress=False)
+    (record,) = json.loads(run.study_json.read_text())["jobs"]
+    assert record["cached"] and record["warnings"] == warned
+    page = run.report.read_text()
+    assert "1 with warnings" in page
+    assert all(html.escape(w) in page for w in warned)
+
+
+@pytest.mark.slow
+@pytest.mark.solve
+def test_9_a_solved_jobs_warnings_reach_study_json(shared_data, tmp_path):
+    """The same job solved (30 ms mesh, no simulated baseline): its record's warnings are its summary.json's."""
+    run = run_study(load_study(_study(tmp_path, shared_data)), tmp_path / "out", workers=1, progress=False)
+    (record,) = json.loads(run.study_json.read_text())["jobs"]
+    summary = json.loads((tmp_path / "out" / record["result_dir"] / "summary.json").read_text())
+    assert record["status"] == "success" and not record["cached"]
+    assert record["warnings"] == summary["warnings"] and np.size(summary["warnings"]) > 0
