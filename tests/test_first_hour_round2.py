@@ -209,3 +209,28 @@ def test_9_a_solved_jobs_warnings_reach_study_json(shared_data, tmp_path):
     summary = json.loads((tmp_path / "out" / record["result_dir"] / "summary.json").read_text())
     assert record["status"] == "success" and not record["cached"]
     assert record["warnings"] == summary["warnings"] and np.size(summary["warnings"]) > 0
+
+
+# ---- item 2: a swapped channel mapping ----------------------------------------------------------------------------
+
+def test_a_swapped_mapping_is_an_error_naming_the_mapping_the_cop_implies(shared_data):
+    """Issue 43 item 2: RCNL with its plates swapped (2=left,1=right) was stopped by the belt check, which said
+    nothing of the mapping; the window error offered settings that solved the swapped trial."""
+    problem = load_problem(ROOT / "problems" / "kam_reduction.yaml", ["trial.mapping=2=left,1=right"])
+    with pytest.raises(ProblemError, match=r"field 'trial\.mapping'.*looks swapped.*"
+                                           r"--set trial\.mapping=2=right,1=left"):
+        load_problem_trial(problem)
+
+
+def test_the_shared_trials_mappings_agree_with_the_cop(shared_data):
+    """The documented mapping of each of the twelve shared trials: every channel's loaded CoP on its own foot's
+    side of the pelvis (medians 4.5–9.6 cm), so no error."""
+    import sys
+
+    sys.path.insert(0, str(ROOT / "benchmarks"))
+    from solve import DATA, TRIALS
+
+    for name, (_, ik, grf, mapping, mass, _, _) in TRIALS.items():
+        trial = load_trial(DATA / ik, DATA / grf, mapping, mass_kg=mass)
+        assert trial.mapping_mismatch() is None, name
+        assert set(trial.cop_sides) == set(trial.mapping), name  # every channel gave clear evidence

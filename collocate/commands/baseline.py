@@ -58,6 +58,9 @@ def run(args) -> int:
         warnings.simplefilter("always", DataWarning)
         trial = load_trial(args.ik, args.grf, args.mapping, external_loads=args.external_loads,
                            mass_kg=args.mass_kg, height_m=args.height_m, threshold_n=args.load_threshold_n)
+    swapped = trial.mapping_mismatch()
+    if swapped:
+        raise CollocateError(f"{swapped}; the CoP implies --mapping {trial.implied_mapping}", where="--mapping")
     model, mjcf = load_baseline_model(args.model)
     if args.mass_kg is not None:
         mismatch = mass_mismatch(args.mass_kg, trial, model.total_mass, args.threshold_n, display_path(args.model))

@@ -46,7 +46,9 @@ def summary(trial, threshold_n: float) -> dict:
         "mass_kg": trial.mass_kg,
         "peak_vertical_grf_n": peaks,
         "peak_vertical_grf_bw": {f: (p / bw if bw else None) for f, p in peaks.items()},
-        "notes": trial.conversions + ([] if bw else ["no mass given (--mass-kg or --model): peaks in N only"]),
+        "notes": trial.conversions + ([] if bw else ["no mass given (--mass-kg or --model): peaks in N only"])
+        + ([f"warning: {trial.mapping_mismatch()}; the CoP implies --mapping {trial.implied_mapping}"]
+           if trial.mapping_mismatch() else []),
     }
 
 

@@ -158,6 +158,28 @@ class Trial:
     markers: Markers | None = None
     conversions: list[str] = field(default_factory=list)
     sources: dict[str, str] = field(default_factory=dict)
+    #: channel → the side of the pelvis its loaded CoP lies on ("right"/"left"; channels without clear evidence
+    #: left out; :func:`channel_sides`), for :meth:`mapping_mismatch`
+    cop_sides: dict[str, str] = field(default_factory=dict)
+
+    @property
+    def implied_mapping(self) -> str:
+        """The channel→foot mapping the plates' CoP implies (``c=foot,...``; the given foot where it is unclear)."""
+        return ",".join(f"{c}={self.cop_sides.get(c, f)}" for c, f in self.mapping.items())
+
+    def mapping_mismatch(self) -> str | None:
+        """Why the channel→foot mapping contradicts where the plates' CoP lies relative to the pelvis (a channel
+        mapped to one foot whose loaded CoP is on the pelvis's other side, while plates lie on both sides); None
+        when it does not. The mapping
+        the CoP implies: :attr:`implied_mapping`."""
+        wrong = [c for c, side in self.cop_sides.items() if c in self.mapping and self.mapping[c] != side]
+        if not wrong or len(set(self.cop_sides.values())) < 2:  # every plate on one side: an offset, not a swap
+            return None
+        given = ",".join(f"{c}={f}" for c, f in self.mapping.items())
+        what = "; ".join(f"channel {c} is mapped to the {self.mapping[c]} foot but its loaded CoP lies on the "
+                         f"pelvis's {self.cop_sides[c]} side" for c in wrong)
+        return (f"the channel→foot mapping {given} looks swapped: {what} (median over its loaded samples, in the "
+                "pelvis's heading frame)")
 
     @property
     def coordinate_names(self) -> list[str]:
@@ -261,21 +283,46 @@ def model_mass_kg(path: str | os.PathLike) -> float:
     return float(sum(masses))
 
 
+#: a channel's loaded CoP at least this far (m) to one side of the pelvis is evidence of the foot it carries; on
+#: the twelve shared trials the feet's medians lie 0.045–0.096 m to either side
+SIDE_EVIDENCE_M = 0.01
+
+
+def lateral_cop_offsets(grf: GroundReactions, coords: Table, threshold_n: float) -> dict[str, float]:
+    """Channel → median lateral offset (m, + = the pelvis's right) of its loaded CoP from the pelvis origin, in the
+    pelvis's heading frame (pelvis_tz, and pelvis_tx and pelvis_rotation's yaw about +Y when the IK has them);
+    channels loaded on fewer than two samples inside the IK's time are left out. Empty without pelvis_tz."""
+    if "pelvis_tz" not in coords.labels:
+        return {}
+    zeros = np.zeros(coords.time.size)
+    yaw = coords.column("pelvis_rotation") if "pelvis_rotation" in coords.labels else zeros
+    tx = coords.column("pelvis_tx") if "pelvis_tx" in coords.labels else zeros
+    out = {}
+    for name, ch in grf.channels.items():
+        loaded = (ch.force[:, 1] > threshold_n) & (grf.time >= coords.time[0]) & (grf.time <= coords.time[-1])
+        cop = to_cop(ch, threshold_n)[0]
+        loaded &= np.isfinite(cop).all(axis=1)
+        if loaded.sum() < 2:
+            continue
+        t = grf.time[loaded]
+        dx = cop[loaded, 0] - np.interp(t, coords.time, tx)
+        dz = cop[loaded, 2] - np.interp(t, coords.time, coords.column("pelvis_tz"))
+        heading = np.interp(t, coords.time, yaw)  # the pelvis's right axis: R_y(yaw)·(0, 0, 1)
+        out[name] = float(np.median(dx * np.sin(heading) + dz * np.cos(heading)))
+    return out
+
+
+def channel_sides(offsets: dict[str, float], evidence_m: float = SIDE_EVIDENCE_M) -> dict[str, str]:
+    """Channel → "right"/"left" for the channels of :func:`lateral_cop_offsets` at least ``evidence_m`` to a side."""
+    return {c: "right" if d > 0 else "left" for c, d in offsets.items() if abs(d) >= evidence_m}
+
+
 def _infer_mapping(grf: GroundReactions, coords: Table, threshold_n: float) -> dict[str, str]:
-    """Channel → foot from the loaded CoP's z relative to pelvis_tz (+Z = right)."""
+    """Channel → foot from the side of the pelvis its loaded CoP lies on (:func:`lateral_cop_offsets`)."""
     if "pelvis_tz" not in coords.labels:
         raise DataError("no channel→foot mapping given and none can be inferred (no pelvis_tz column); "
                         "give a mapping such as 1=right,2=left", source=grf.source)
-    mapping = {}
-    tz = coords.column("pelvis_tz")
-    for name, ch in grf.channels.items():
-        loaded = (ch.force[:, 1] > threshold_n) & (grf.time >= coords.time[0]) & (grf.time <= coords.time[-1])
-        if loaded.sum() < 2:
-            continue
-        cop_z = to_cop(ch, threshold_n)[0][loaded, 2]
-        side = np.nanmedian(cop_z - np.interp(grf.time[loaded], coords.time, tz))
-        mapping[name] = "right" if side > 0 else "left"
-    return mapping
+    return {c: "right" if d > 0 else "left" for c, d in lateral_cop_offsets(grf, coords, threshold_n).items()}
 
 
 def _choose_mapping(grf, coords, mapping, external_loads, threshold_n) -> tuple[dict[str, str], str]:
@@ -337,7 +384,8 @@ def load_trial(ik, grf, mapping=None, *, external_loads=None, mass_kg: float | N
     sources = {"ik": display_path(coords.source), "grf": reactions.source}
     return Trial(coordinates=coords, feet=feet, mapping=chosen, mass_kg=mass_kg, height_m=height_m,
                  markers=read_trc(markers) if isinstance(markers, (str, os.PathLike)) else markers,
-                 conversions=notes, sources=sources)
+                 conversions=notes, sources=sources,
+                 cop_sides=channel_sides(lateral_cop_offsets(reactions, coords, threshold_n)))
 
 
 def _read_reactions(path) -> GroundReactions:

@@ -622,12 +622,18 @@ def load_problem_model(problem: Problem) -> Model:
 
 
 def load_problem_trial(problem: Problem, model: Model | None = None):
-    """The :class:`~collocate.data.Trial` of ``problem`` (IK, GRF, mapping, mass, height, event threshold), its
-    ``participant.mass_kg`` checked against the plates and, given ``model``, the model's total mass
+    """The :class:`~collocate.data.Trial` of ``problem`` (IK, GRF, mapping, mass, height, event threshold); its
+    ``trial.mapping`` checked against the side of the pelvis each plate's CoP lies on
+    (:meth:`~collocate.data.Trial.mapping_mismatch`), its ``participant.mass_kg`` against the plates and, given
+    ``model``, the model's total mass
     (:func:`collocate.gait.mass.mass_mismatch`): a mass that does not fit is a :class:`ProblemError` at that
     field."""
     trial = load_trial(problem.ik, problem.grf, problem.mapping or None, mass_kg=problem.mass_kg,
                        height_m=problem.height_m, threshold_n=problem.event_threshold_n)
+    swapped = trial.mapping_mismatch()
+    if swapped:  # before the mass, belt and window checks, which a swapped mapping also fails, less clearly
+        raise problem_error(problem, "trial.mapping", f"{swapped}; the CoP implies --set "
+                            f"trial.mapping={trial.implied_mapping}")
     mismatch = mass_mismatch(problem.mass_kg, trial, None if model is None else model.total_mass,
                              problem.event_threshold_n, display_path(problem.model))
     if mismatch:
