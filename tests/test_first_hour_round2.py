@@ -234,3 +234,44 @@ def test_the_shared_trials_mappings_agree_with_the_cop(shared_data):
         trial = load_trial(DATA / ik, DATA / grf, mapping, mass_kg=mass)
         assert trial.mapping_mismatch() is None, name
         assert set(trial.cop_sides) == set(trial.mapping), name  # every channel gave clear evidence
+
+
+# ---- item 8: gait changes against the simulated baseline, the measured trial beside them --------------------------
+
+def _cued_summary(design_fpa: float) -> dict:
+    """A summary.json with the trunk-sway trial's case: the simulated baseline already toes out +6.6° and widens the
+    step 2.2 cm against the measured trial; the design's own change is small."""
+    cue = lambda measured, base, design, unit: {"measured": measured, "simulated_baseline": base,  # noqa: E731
+                                                "design": design, "change_vs_baseline": design - base, "unit": unit}
+    return {"cues": {"foot_progression_angle": cue(2.0, 8.6, design_fpa, "deg"),
+                     "step_width": cue(0.100, 0.122, 0.126, "m")},
+            "analysis": {"foot_progression_angle_deg": {"pre": 2.0, "post": design_fpa, "change": design_fpa - 2.0},
+                         "step": {"change": {"step_width_m": 0.026}}}}
+
+
+def test_the_report_shows_the_cues_against_the_simulated_baseline():
+    from collocate.reports.report import cues_table
+
+    result = types.SimpleNamespace(name="trunk_sway", summary=_cued_summary(9.2))
+    page = cues_table([result])
+    cell = re.search(r"<th>trunk_sway</th><td>foot_progression_angle</td><td>(.*?)</td>", page).group(1)
+    assert ">0.60<" in cell  # the design's own change (9.2 − 8.6), not the +7.2° against the measured trial
+    width = re.search(r"<th>trunk_sway</th><td>step_width</td><td>(.*?)</td>", page).group(1)
+    assert ">0.40<" in width  # cm: 12.6 − 12.2
+    assert "simulated baseline" in page and "measured trial" in page
+
+
+def test_study_metrics_name_their_reference(tmp_path):
+    from collocate.study.summary import participant_summaries
+
+    folder = tmp_path / "jobs" / "p" / "t" / "x"
+    folder.mkdir(parents=True)
+    (folder / "summary.json").write_text(json.dumps(_cued_summary(9.2)))
+    record = {"participant": "p", "trial": "t", "problem": "x", "variant": {}, "status": "success",
+              "result_dir": "jobs/p/t/x"}
+    (entry,) = participant_summaries([record], tmp_path)
+    metrics = entry["metrics"]
+    assert metrics["vs_simulated_foot_progression_angle_change_deg"]["mean"] == pytest.approx(0.6)
+    assert metrics["measured_foot_progression_angle_deg"]["mean"] == pytest.approx(2.0)
+    assert metrics["vs_measured_foot_progression_angle_change_deg"]["mean"] == pytest.approx(7.2)
+    assert not any(k.startswith(("step_", "foot_progression")) for k in metrics)  # no change without its reference

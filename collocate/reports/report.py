@@ -222,6 +222,41 @@ def metric_table(results, columns, stats: dict, caption: str) -> str:
             f"<tbody>{''.join(rows)}</tbody></table>")
 
 
+#: how a cue's value is displayed: its SI unit (summary.json ``cues``) -> the unit shown (:data:`SCALE`)
+CUE_DISPLAY = {"m": "cm", "deg": "deg", "m/s": "m/s"}
+
+
+def cues_table(results) -> str:
+    """The cues of every trial (summary.json ``cues``): the design's change against the simulated baseline, with
+    the measured trial, the simulated baseline and the design beside it; the mean change over the trials."""
+    names = list(dict.fromkeys(n for r in results for n in (r.summary.get("cues") or {})))
+    if not names:
+        return "<p>No cues in summary.json (a solve without gait events for them, or from before they existed).</p>"
+    head = ("<th>trial</th><th>cue</th><th>change vs the simulated baseline</th><th>measured trial</th>"
+            "<th>simulated baseline</th><th>design</th><th>unit</th>")
+    rows = []
+    for name in names:
+        changes = []
+        for r in results:
+            cue = (r.summary.get("cues") or {}).get(name)
+            if cue is None:
+                continue
+            unit = CUE_DISPLAY.get(cue.get("unit"), cue.get("unit", ""))
+            key = f"cues.{name}"
+            cells = "".join(f"<td>{number(cue.get(part), f'{key}.{part}', unit, trial=r.name)}</td>"
+                            for part in ("change_vs_baseline", "measured", "simulated_baseline", "design"))
+            rows.append(f"<tr><th>{_e(r.name)}</th><td>{_e(name)}</td>{cells}<td>{_e(unit)}</td></tr>")
+            if cue.get("change_vs_baseline") is not None:
+                changes.append(float(cue["change_vs_baseline"]))
+        if len(results) > 1 and changes:
+            rows.append(f"<tr class='stat'><th>mean (n={len(changes)})</th><td>{_e(name)}</td>"
+                        f"<td>{number(float(np.mean(changes)), f'cues.{name}.change_vs_baseline', unit, stat='mean')}"
+                        f"</td><td></td><td></td><td></td><td>{_e(unit)}</td></tr>")
+    return (f"<table class='cues'><caption>The cues a walker would be coached on (docs/walkable-designs.md): the "
+            f"design against its simulated baseline, the measured trial beside it</caption><thead><tr>{head}</tr>"
+            f"</thead><tbody>{''.join(rows)}</tbody></table>")
+
+
 def participant_stats(results) -> tuple[dict, list]:
     """({metric: {"mean", "sd", "n"}}, consistent critical coordinates) of the trials' analyses."""
     table = summaries.participant_table([r.analysis for r in results if "kam" in r.analysis])
@@ -254,8 +289,14 @@ def headline(results, stats: dict) -> str:
     items.append(f"<li>Frontal-plane GRF lever arm about the knee (mean |·| over stance): "
                  f"{mean('lever_arm.pre.frontal_abs_m', 'cm')} → {mean('lever_arm.post.frontal_abs_m', 'cm')} cm "
                  f"(change {mean('lever_arm.change.frontal_abs_m', 'cm')} cm)</li>")
-    items.append(f"<li>Step width: {mean('step.pre.step_width_m', 'cm')} → {mean('step.post.step_width_m', 'cm')} cm "
-                 f"(change {mean('step.change.step_width_m', 'cm')} cm)</li>")
+    widths = [(r.summary.get("cues") or {}).get("step_width") for r in results]
+    if all(w and w.get("change_vs_baseline") is not None for w in widths):
+        part = lambda k: number(float(np.mean([w[k] for w in widths])), f"cues.step_width.{k}", "cm", stat="mean")  # noqa: E731
+        items.append(f"<li>Step width: {part('simulated_baseline')} → {part('design')} cm against the simulated "
+                     f"baseline (change {part('change_vs_baseline')} cm; measured trial {part('measured')} cm)</li>")
+    else:
+        items.append(f"<li>Step width: {mean('step.pre.step_width_m', 'cm')} → {mean('step.post.step_width_m', 'cm')} "
+                     f"cm against the measured trial (change {mean('step.change.step_width_m', 'cm')} cm)</li>")
     simulated = all(_get(r.summary, "simulated_baseline.kam_peaks_nm") for r in results)
     if simulated:
         for m, name in (("kam", "KAM"), ("kfm", "KFM")):
@@ -451,8 +492,11 @@ def _design_sections(results, renderer: str, title: str = "") -> list:
         _section("Headline" + suffix, headline(results, stats) + _notes(results), "headline" + anchor),
         _section("Knee-moment peaks" + suffix, metric_table(results, PEAK_COLUMNS, stats, "External knee moments, N·m")
                  + metric_table(results, PCT_COLUMNS, stats, "External knee moments, %BW·Ht"), "peaks" + anchor),
-        _section("Step parameters and foot progression" + suffix, metric_table(results, STEP_COLUMNS, stats, "Step")
-                 + metric_table(results, FPA_COLUMNS, stats, "Foot progression angle"), "steps" + anchor),
+        _section("Cues against the simulated baseline" + suffix, cues_table(results), "cues" + anchor),
+        _section("Step parameters and foot progression" + suffix, metric_table(results, STEP_COLUMNS, stats,
+                 "Step: pre = the measured trial, post = the design, change = post − pre")
+                 + metric_table(results, FPA_COLUMNS, stats,
+                 "Foot progression angle: pre = the measured trial, post = the design"), "steps" + anchor),
         _section("GRF lever arms about the knee" + suffix, metric_table(results, LEVER_COLUMNS, stats,
                  "Frontal: + = line of action medial of the knee; sagittal: + = posterior"), "lever" + anchor),
         _section("Critical coordinates" + suffix, critical_section(results, consistent), "critical" + anchor),

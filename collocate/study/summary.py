@@ -18,10 +18,14 @@ from pathlib import Path
 
 import numpy as np
 
+from ..gait.cues import CUE_UNITS
 from ..gait.summaries import consistent_critical_coordinates
 
 CONSISTENT_FRACTION = 0.8
 MOST_TRIALS = 5  # paper 004: the five trials with the highest KAM
+
+#: cue → the unit suffix of its metrics (collocate.gait.cues.CUE_UNITS: deg, m, m/s)
+_CUE_SUFFIX = {cue: "_" + unit.replace("/", "_") for cue, unit in CUE_UNITS.items()}
 
 #: metric name → path into summary.json (ints index lists)
 METRICS = {
@@ -32,11 +36,15 @@ METRICS = {
        for i, p in enumerate(("first", "second"))},
     **{f"{ref}_lever_arm_change_pct": ("outcome", ref, "lever_arm_change_pct") for ref in ("vs_measured",
                                                                                           "vs_simulated")},
-    **{f"{key}_change{unit}": ("analysis", "step", "change", f"{key}{unit}")
+    # gait parameters of summary.json analysis: the design against the measured trial
+    **{f"vs_measured_{key}_change{unit}": ("analysis", "step", "change", f"{key}{unit}")
        for key, unit in (("step_length", "_m"), ("step_width", "_m"), ("step_time", "_s"))},
-    "foot_progression_angle_change_deg": ("analysis", "foot_progression_angle_deg", "change"),
-    "frontal_lever_arm_change_m": ("analysis", "lever_arm", "change", "frontal_abs_m"),
+    "vs_measured_foot_progression_angle_change_deg": ("analysis", "foot_progression_angle_deg", "change"),
+    "vs_measured_frontal_lever_arm_change_m": ("analysis", "lever_arm", "change", "frontal_abs_m"),
     "joint_angle_rms_change_deg": ("tracking_quality", "joint_angle_rms_deg"),
+    # the cues (summary.json cues): the design's change against the simulated baseline, the measured trial's value
+    **{f"vs_simulated_{cue}_change{unit}": ("cues", cue, "change_vs_baseline") for cue, unit in _CUE_SUFFIX.items()},
+    **{f"measured_{cue}{unit}": ("cues", cue, "measured") for cue, unit in _CUE_SUFFIX.items()},
 }
 
 
