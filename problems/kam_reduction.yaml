@@ -26,8 +26,12 @@ trial:
   # Not in paper 004 (choice): a zero-lag low-pass of the IK before tracking. This IK has been filtered by its
   # provider already (its file name says so); a second pass at 6 Hz smoothed away part of heel strike and push-off
   # (docs/validation.md), 10 Hz keeps them and still damps the noise of less clean data (the OpenCap trials).
+  # For other data: keep 10 Hz for walking IK from markers or video (the shared trials: 60–1000 Hz); raise it
+  # (12–15 Hz) if heel strike and push-off look rounded off in the report's joint angles, or set cutoff_hz: null
+  # for IK that is already smooth at the rate you track it.
   filter: {cutoff_hz: 10, order: 4}
-  event_threshold_n: 20      # method.md §1 (choice): heel strike / toe-off at 20 N vertical GRF
+  event_threshold_n: 20      # method.md §1 (choice): heel strike / toe-off at 20 N vertical GRF; raise it for
+                             # plates that read more than 20 N unloaded (collocate trial-info shows the events)
   # RCNL walked on a treadmill, belts tied at 1.2 m/s (../shared/data/README.md): the floor under the feet moves
   # backward (−X, ground frame) at that speed. `auto` estimates it from the ankle's motion in mid-stance
   # (−1.17 m/s, with a 2 cm/s sideways drift that no belt has).

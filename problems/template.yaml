@@ -28,8 +28,9 @@ trial:
   mapping: null                            # FILL IN: plate prefix = foot, e.g. "1=right,2=left" (trial-info infers it)
   belt_velocity_m_s: null                  # FILL IN: null overground; a treadmill's belt velocity [x, y, z] in m/s
                                            # (ground frame, e.g. [-1.2, 0, 0]) or auto
-  filter: {cutoff_hz: 10, order: 4}
-  event_threshold_n: 20
+  filter: {cutoff_hz: 10, order: 4}      # IK low-pass (Hz): 10 for walking IK from markers or video; higher
+                                         # (12–15) if heel strike looks rounded off; null for IK already smooth
+  event_threshold_n: 20                  # N of vertical GRF for heel strike / toe-off; above the plates' noise
 
 window:
   stance: 0                                # FILL IN: which complete stance of the affected leg (trial-info lists them)

@@ -275,3 +275,14 @@ def test_study_metrics_name_their_reference(tmp_path):
     assert metrics["measured_foot_progression_angle_deg"]["mean"] == pytest.approx(2.0)
     assert metrics["vs_measured_foot_progression_angle_change_deg"]["mean"] == pytest.approx(7.2)
     assert not any(k.startswith(("step_", "foot_progression")) for k in metrics)  # no change without its reference
+
+
+# ---- item 13: the problem files say what to change for other data -------------------------------------------------
+
+@pytest.mark.parametrize("name", ["kam_reduction.yaml", "gupta2022_kam_reduction.yaml", "template.yaml"])
+def test_the_filter_comment_says_what_to_change_for_other_data(name):
+    """Issue 43 item 13: the filter's comment spoke of RCNL's data only."""
+    lines = (ROOT / "problems" / name).read_text().splitlines()
+    at = next(i for i, line in enumerate(lines) if line.strip().startswith("filter:"))
+    comment = " ".join(line for line in lines[max(0, at - 6):at + 2] if "#" in line)
+    assert re.search(r"other data|walking IK", comment) and re.search(r"null", comment), comment
