@@ -286,3 +286,38 @@ def test_the_filter_comment_says_what_to_change_for_other_data(name):
     at = next(i for i, line in enumerate(lines) if line.strip().startswith("filter:"))
     comment = " ".join(line for line in lines[max(0, at - 6):at + 2] if "#" in line)
     assert re.search(r"other data|walking IK", comment) and re.search(r"null", comment), comment
+
+
+# ---- item 12: the report fits 1280 px; the animation shows before and after side by side --------------------------
+
+def test_the_animation_shows_the_trial_and_the_design_in_panels_of_their_own():
+    """Issue 43 item 12: pre and post were overlaid in each 240 × 270 view, a few centimetres apart. Now each
+    panel holds one of them: the trial's panels have its colour and none of the design's, and the reverse."""
+    from matplotlib.colors import to_rgb
+
+    from collocate.reports.animation import PANEL, PANELS, render_matplotlib
+    from collocate.reports.figures import COLOURS
+
+    model = load_model(MODELS / "gait3d.xml")
+    q = np.zeros((1, model.n))
+    q[0, model.coordinate_names.index("pelvis_ty")] = 0.95  # standing, inside the panels' 0–1.9 m
+    no_arrows = [[]]
+    (frame,) = render_matplotlib(model, q, q.copy(), no_arrows, no_arrows, np.zeros((1, 3)), "right")
+    assert frame.shape == (2 * PANEL[1], 2 * PANEL[0], 3)
+    colour = {p: np.array(to_rgb(COLOURS[p])) * 255 for p in ("pre", "post")}
+    for i, (_, phase) in enumerate(PANELS):
+        row, col = divmod(i, 2)
+        panel = frame[row * PANEL[1]:(row + 1) * PANEL[1], col * PANEL[0]:(col + 1) * PANEL[0]].reshape(-1, 3)
+        near = {p: int((np.abs(panel - c).max(axis=1) < 40).sum()) for p, c in colour.items()}
+        other = "post" if phase == "pre" else "pre"
+        assert near[phase] > 20 and near[other] == 0, (i, near)
+
+
+def test_the_solver_table_has_one_column_per_run_not_per_goal():
+    from collocate.reports.report import STYLE, solver_section
+
+    summary = {"objective_terms": {f"goal_{k}": 1.0 for k in range(12)}, "versions": {}, "status": "success"}
+    runs = [types.SimpleNamespace(name=f"run{k}", summary=summary, ipopt_log="") for k in range(2)]
+    head = re.search(r"<thead><tr>(.*?)</tr></thead>", solver_section(runs)).group(1)
+    assert head.count("<th>") == 3  # quantity, run0, run1: twelve goals make rows, not 24 columns
+    assert "overflow-x:auto" in STYLE  # a wider table scrolls inside the page instead of widening it

@@ -244,7 +244,7 @@ def test_stick_figure_fallback_without_opengl(solved, monkeypatch):
     anim = animate(result.model, result.pre, result.post, "right", renderer="auto", frames=8)
     assert anim.renderer == "matplotlib" and "failed" in anim.note
     image = Image.open(io.BytesIO(anim.data))
-    assert image.format == "GIF" and image.n_frames == 8 and image.size == (480, 270)
+    assert image.format == "GIF" and image.n_frames == 8 and image.size == (480, 400)  # 2 × 2 panels
     with pytest.raises(RuntimeError):
         animate(result.model, result.pre, result.post, "right", renderer="mujoco", frames=2)
 

@@ -1,9 +1,9 @@
-"""Animated GIF of the trial (pre) and the simulation (post) overlaid, sagittal and frontal views side by side.
+"""Animated GIF of the trial (pre) and the simulation (post) side by side, in a sagittal and a frontal view.
 
 Two renderers draw the same frames (docs/report.md):
 
-* ``"mujoco"``: MuJoCo's offscreen renderer (the model's own capsules and contact spheres; pre translucent
-  blue, post orange, the floor grey). OpenGL contexts can crash a process, so the frames are rendered in a
+* ``"mujoco"``: MuJoCo's offscreen renderer (the model's own capsules and contact spheres; pre blue, post
+  orange, the floor grey). OpenGL contexts can crash a process, so the frames are rendered in a
   child process (``python -m collocate.reports.animation SPEC OUT``) with ``MUJOCO_GL=egl`` unless
   ``MUJOCO_GL`` is set.
 * ``"matplotlib"``: a stick figure (each body origin joined to its parent's) drawn with matplotlib, for machines
@@ -11,8 +11,9 @@ Two renderers draw the same frames (docs/report.md):
 
 ``renderer="auto"`` tries MuJoCo and falls back to the stick figure; :class:`Animation` says which was used and
 why. Each foot's ground reaction force is drawn as an arrow from its centre of pressure (1 cm per 10 N, i.e.
-0.8 m for 800 N) while the foot is loaded. Views: sagittal from the affected side, frontal from the front
-(the subject's right on the image's left); both follow the post motion's pelvis.
+0.8 m for 800 N) while the foot is loaded. Panels: rows sagittal (from the affected side) and frontal (from the
+front, the subject's right on the image's left), columns pre | post, so that a change is seen side by side rather
+than in two overlaid figures a few centimetres apart; every panel follows the post motion's pelvis.
 """
 
 from __future__ import annotations
@@ -33,13 +34,16 @@ from .figures import COLOURS, style
 from ..gait.mechanics import body_frames, body_points
 
 FRAMES = 48  # frames of one animation (≤ 60)
-PANEL = (240, 270)  # (width, height) px of one view; two views side by side → 480 × 270 px
+PANEL = (240, 200)  # (width, height) px of one panel; 2 × 2 panels (sagittal, frontal × pre, post) → 480 × 400 px
+#: the panels, row by row: (view, phase)
+PANELS = (("sagittal", "pre"), ("sagittal", "post"), ("frontal", "pre"), ("frontal", "post"))
+PHASE_NAMES = {"pre": "trial", "post": "design"}
 ARROW_M_PER_N = 0.001  # GRF arrow length per newton (m/N)
 PLAYBACK_S = 3.0  # one pass of the animation lasts about this long (slow motion)
-PRE_RGBA = (0.23, 0.43, 0.65, 0.45)
+PRE_RGBA = (0.23, 0.43, 0.65, 1.0)
 POST_RGBA = (0.88, 0.48, 0.16, 1.0)
 GRF_RGBA = {"pre": (0.05, 0.30, 0.85, 1.0), "post": (0.85, 0.15, 0.0, 1.0)}
-LEGEND = "blue: pre (trial)  orange: post (simulation)  arrows: GRF, 1 cm per 10 N"
+LEGEND = "left: pre (trial)  right: post (design)  arrows: GRF, 1 cm per 10 N"
 VIEW_AZIMUTH_DEG = {"sagittal": {"right": 90.0, "left": -90.0}, "frontal": 180.0}
 ELEVATION_DEG = -8.0
 DISTANCE_M = 2.6
@@ -162,22 +166,17 @@ def _add_arrow(scene, start, end, rgba) -> None:
     scene.ngeom += 1
 
 
-def _render_view(renderer, mj, datas, spec, k: int, azimuth: float) -> np.ndarray:
-    """One view of frame ``k``: post (orange), pre (translucent blue) and both GRF arrows."""
+def _render_view(renderer, mj, datas, spec, k: int, azimuth: float, phase: str) -> np.ndarray:
+    """One panel of frame ``k``: ``phase`` ("pre" blue, "post" orange) and its GRF arrows."""
     camera = mujoco.MjvCamera()
     camera.type = mujoco.mjtCamera.mjCAMERA_FREE
     camera.lookat[:], camera.azimuth, camera.elevation, camera.distance = (
         spec["lookat"][k] - [0, 0, 0.12], azimuth, ELEVATION_DEG, DISTANCE_M)
-    renderer.update_scene(datas["post"], camera=camera)
+    renderer.update_scene(datas[phase], camera=camera)
     scene = renderer.scene
-    n_post = scene.ngeom
-    mujoco.mjv_addGeoms(mj, datas["pre"], mujoco.MjvOption(), mujoco.MjvPerturb(),
-                        mujoco.mjtCatBit.mjCAT_DYNAMIC, scene)
-    _colour_scene(scene, 0, n_post, POST_RGBA)
-    _colour_scene(scene, n_post, scene.ngeom, PRE_RGBA)
-    for phase in ("pre", "post"):
-        for start, end in spec[f"arrows_{phase}"][k]:
-            _add_arrow(scene, start, end, GRF_RGBA[phase])
+    _colour_scene(scene, 0, scene.ngeom, PRE_RGBA if phase == "pre" else POST_RGBA)
+    for start, end in spec[f"arrows_{phase}"][k]:
+        _add_arrow(scene, start, end, GRF_RGBA[phase])
     return renderer.render()
 
 
@@ -188,20 +187,21 @@ def _with_extras(xml: str) -> str:
 
 
 def _render_frames(spec) -> np.ndarray:
-    """Child process: every frame, sagittal | frontal, (F, H, 2W, 3) uint8."""
+    """Child process: every frame, the :data:`PANELS` in two rows, (F, 2H, 2W, 3) uint8."""
     mj = mujoco.MjModel.from_xml_string(_with_extras(str(spec["xml"])))
     width, height = (int(v) for v in spec["panel"])
     mj.vis.global_.offwidth, mj.vis.global_.offheight = max(width, 640), max(height, 480)
     datas = {phase: mujoco.MjData(mj) for phase in ("pre", "post")}
     side = str(spec["side"])
-    views = (VIEW_AZIMUTH_DEG["sagittal"][side], VIEW_AZIMUTH_DEG["frontal"])
+    azimuth = {"sagittal": VIEW_AZIMUTH_DEG["sagittal"][side], "frontal": VIEW_AZIMUTH_DEG["frontal"]}
     frames = []
     with mujoco.Renderer(mj, height, width) as renderer:
         for k in range(spec["qpos_post"].shape[0]):
             for phase, data in datas.items():
                 data.qpos[:] = spec[f"qpos_{phase}"][k]
                 mujoco.mj_kinematics(mj, data)
-            frames.append(np.concatenate([_render_view(renderer, mj, datas, spec, k, az) for az in views], axis=1))
+            panels = [_render_view(renderer, mj, datas, spec, k, azimuth[view], phase) for view, phase in PANELS]
+            frames.append(np.concatenate([np.concatenate(panels[i:i + 2], axis=1) for i in (0, 2)], axis=0))
     return np.stack(frames)
 
 
@@ -222,9 +222,9 @@ def _project(points: np.ndarray, view: str, side: str) -> tuple[np.ndarray, np.n
     return -points[..., 2], points[..., 1]
 
 
-def _stick_panel(ax, view, side, bodies, links, arrows, centre):
-    """One view: both stick figures and their GRF arrows (ground frame, m), centred on ``centre``."""
-    for phase in ("pre", "post"):
+def _stick_panel(ax, view, side, bodies, links, arrows, centre, phases=("pre", "post")):
+    """One panel: the stick figures of ``phases`` and their GRF arrows (ground frame, m), centred on ``centre``."""
+    for phase in phases:
         h, v = _project(bodies[phase], view, side)
         for child, parent in links:
             ax.plot([h[child], h[parent]], [v[child], v[parent]], color=COLOURS[phase],
@@ -236,25 +236,26 @@ def _stick_panel(ax, view, side, bodies, links, arrows, centre):
                 ax.annotate("", (h1, v1), (h0, v0), zorder=5, arrowprops={"arrowstyle": "-|>", "lw": 1.6,
                                                                           "color": COLOURS[phase]})
     ch = _project(centre, view, side)[0]
-    ax.set(xlim=(ch - 1.0, ch + 1.0), ylim=(-0.05, 1.9), aspect="equal", title=f"{view} view")
+    ax.set(xlim=(ch - 1.0, ch + 1.0), ylim=(-0.05, 1.9), aspect="equal",
+           title=f"{view}: {' + '.join(PHASE_NAMES[p] for p in phases)}")
     ax.axhline(0.0, color="#888888", lw=0.8)
-    ax.set_xlabel("horizontal (m)")
-    ax.set_ylabel("height (m)")
+    ax.set_xticks([])
+    ax.set_yticks([])
 
 
 def render_matplotlib(model, q_pre, q_post, arrows_pre, arrows_post, pelvis, side) -> list:
-    """Stick-figure frames (list of (H, W, 3) uint8), sagittal | frontal, with matplotlib (Agg)."""
+    """Stick-figure frames (list of (H, W, 3) uint8), the :data:`PANELS` in two rows, with matplotlib (Agg)."""
     links = _links(model)
     origins = {"pre": body_frames(model, q_pre)[0], "post": body_frames(model, q_post)[0]}
     frames = []
-    width, height = 2 * PANEL[0], PANEL[1]
+    width, height = 2 * PANEL[0], 2 * PANEL[1]
     with style():
         for k in range(q_post.shape[0]):
-            fig, axes = plt.subplots(1, 2, figsize=(width / 100, height / 100), dpi=100)
-            for ax, view in zip(axes, ("sagittal", "frontal")):
+            fig, axes = plt.subplots(2, 2, figsize=(width / 100, height / 100), dpi=100)
+            for ax, (view, phase) in zip(axes.ravel(), PANELS):
                 _stick_panel(ax, view, side, {p: o[k] for p, o in origins.items()}, links,
-                             {"pre": arrows_pre[k], "post": arrows_post[k]}, pelvis[k])
-            fig.subplots_adjust(left=0.1, right=0.98, bottom=0.2, top=0.88, wspace=0.35)
+                             {"pre": arrows_pre[k], "post": arrows_post[k]}, pelvis[k], (phase,))
+            fig.subplots_adjust(left=0.02, right=0.98, bottom=0.06, top=0.9, wspace=0.05, hspace=0.25)
             fig.canvas.draw()
             frames.append(np.asarray(fig.canvas.buffer_rgba())[..., :3].copy())
             plt.close(fig)
@@ -268,7 +269,7 @@ def _label(frames: list, times: np.ndarray, renderer: str) -> list:
     for frame, t in zip(frames, times):
         image = Image.fromarray(np.ascontiguousarray(frame))
         draw = ImageDraw.Draw(image)
-        for xy, text in (((4, 2), f"t = {t:.3f} s  ({renderer})  sagittal | frontal"),
+        for xy, text in (((4, 2), f"t = {t:.3f} s  ({renderer})  rows: sagittal, frontal"),
                          ((4, image.height - 13), LEGEND)):
             draw.rectangle(draw.textbbox(xy, text), fill=(255, 255, 255))
             draw.text(xy, text, fill=(0, 0, 0))
@@ -285,9 +286,9 @@ def to_gif(images: list, frame_ms: int) -> bytes:
 
 
 def animate(model, pre, post, side: str, renderer: str = "auto", frames: int = FRAMES) -> Animation:
-    """Animated GIF of ``pre`` and ``post`` (:class:`~collocate.gait.mechanics.Motion`) overlaid, sagittal |
-    frontal, with each foot's GRF arrow. ``renderer``: "auto" (MuJoCo, else the matplotlib stick figure), "mujoco"
-    (raise RuntimeError when it cannot render) or "matplotlib"."""
+    """Animated GIF of ``pre`` and ``post`` (:class:`~collocate.gait.mechanics.Motion`) side by side
+    (:data:`PANELS`), with each foot's GRF arrow. ``renderer``: "auto" (MuJoCo, else the matplotlib stick
+    figure), "mujoco" (raise RuntimeError when it cannot render) or "matplotlib"."""
     if renderer not in ("auto", "mujoco", "matplotlib"):
         raise ValueError(f"renderer {renderer!r}: expected 'auto', 'mujoco' or 'matplotlib'")
     times = frame_times(pre, post, min(int(frames), 60))

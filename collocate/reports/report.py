@@ -405,16 +405,18 @@ def solver_section(results) -> str:
             ("transcription.constraints", "constraints", ""), ("transcription.intervals", "intervals", ""),
             ("tracking_quality.joint_angle_rms_deg", "joint-angle RMS (deg)", "deg"),
             ("tracking_quality.vertical_grf_rms_pct_bw_mean", "vertical GRF RMS (%BW)", "%BW")]
-    head = "".join(f"<th>{_e(label)}</th>" for _, label, _ in keys)
+    # one column per run, one row per quantity: a page 1280 px wide holds it whatever the number of goals
+    head = "".join(f"<th>{_e(r.name)}</th>" for r in results)
     status = lambda s: (f"{s.get('status')} ({s.get('solver_status')}), "  # noqa: E731
                         f"{s.get('transcription', {}).get('scheme')}")
-    rows = "".join(f"<tr><th>{_e(r.name)}</th><td>{_e(status(r.summary))}</td>"
-                   + "".join(f"<td>{number(_get(r.summary, k), k, u, trial=r.name)}</td>" for k, _, u in keys)
-                   + "</tr>" for r in results)
+    rows = [f"<tr><th>status, scheme</th>{''.join(f'<td>{_e(status(r.summary))}</td>' for r in results)}</tr>"]
+    rows += [f"<tr><th>{_e(label)}</th>"
+             + "".join(f"<td>{number(_get(r.summary, k), k, u, trial=r.name)}</td>" for r in results) + "</tr>"
+             for k, label, u in keys]
     logs = "".join(f"<details><summary>{_e(r.name)}: Ipopt summary</summary><pre>{_e(_ipopt_summary(r.ipopt_log))}"
                    f"</pre></details>" for r in results)
     versions = _e(json.dumps(results[0].summary.get("versions", {})))
-    return (f"<table><thead><tr><th>trial</th><th>status, scheme</th>{head}</tr></thead><tbody>{rows}</tbody>"
+    return (f"<table class='solver'><thead><tr><th>quantity</th>{head}</tr></thead><tbody>{''.join(rows)}</tbody>"
             f"</table>{logs}<p>Versions: <code>{versions}</code></p>")
 
 
@@ -469,7 +471,8 @@ def problem_section(results) -> str:
 
 # ---- the page -----------------------------------------------------------------------------------------------
 STYLE = """body{font-family:DejaVu Sans,Arial,sans-serif;max-width:1150px;margin:1.5em auto;color:#222}
-table{border-collapse:collapse;margin:0.6em 0;font-size:12px}th,td{border:1px solid #ccc;padding:3px 6px}
+table{border-collapse:collapse;margin:0.6em 0;font-size:12px;display:block;max-width:100%;overflow-x:auto}
+th,td{border:1px solid #ccc;padding:3px 6px}
 td{text-align:right}tr.stat{background:#f3f3f3}caption{text-align:left;font-weight:bold}
 img.figure{max-width:100%;display:block;margin:0.4em 0}pre{background:#f7f7f7;padding:6px;font-size:11px;
 overflow:auto;max-height:30em}ul.headline li{margin:0.2em 0}.note{color:#8a4b00}"""
