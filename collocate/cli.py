@@ -9,7 +9,9 @@ from __future__ import annotations
 
 import argparse
 import importlib
+import os
 import sys
+import time
 
 from . import __version__
 from .errors import CollocateError
@@ -41,6 +43,20 @@ COMMANDS = {
 }
 
 
+_IMPORTED = time.perf_counter()
+
+
+def process_start() -> float:
+    """``time.perf_counter()`` at this process's start (Linux: from /proc; elsewhere: when this module was
+    imported), so that a command can give its whole time."""
+    try:
+        ticks = int(open("/proc/self/stat").read().rsplit(")", 1)[1].split()[19])
+        uptime = float(open("/proc/uptime").read().split()[0])
+        return min(_IMPORTED, time.perf_counter() - (uptime - ticks / os.sysconf("SC_CLK_TCK")))
+    except (OSError, ValueError, IndexError, AttributeError):
+        return _IMPORTED
+
+
 def _build_parser(argv: list[str]) -> tuple[argparse.ArgumentParser, dict]:
     parser = argparse.ArgumentParser(prog="collocate", description="Direct-collocation gait optimization.")
     parser.add_argument("--version", action="version", version=f"collocate {__version__}")
@@ -58,9 +74,12 @@ def _build_parser(argv: list[str]) -> tuple[argparse.ArgumentParser, dict]:
 
 
 def main(argv: list[str] | None = None) -> int:
+    # the command's clock: from the process's start on the command line, from this call when called with argv
+    started = process_start() if argv is None else time.perf_counter()
     argv = list(sys.argv[1:] if argv is None else argv)
     parser, modules = _build_parser(argv)
     args = parser.parse_args(argv)
+    args.started = started
     if args.command is None:
         parser.print_help()
         return 0

@@ -209,3 +209,32 @@ def test_9_a_solved_jobs_warnings_reach_study_json(shared_data, tmp_path):
     summary = json.loads((tmp_path / "out" / record["result_dir"] / "summary.json").read_text())
     assert record["status"] == "success" and not record["cached"]
     assert record["warnings"] == summary["warnings"] and np.size(summary["warnings"]) > 0
+
+
+# ---- 6. the result line gives every solve's time and the whole command's --------------------------------------
+@pytest.mark.slow
+@pytest.mark.solve
+def test_6_the_result_line_counts_the_simulated_baseline_and_the_whole_command(shared_data, tmp_path, capsys,
+                                                                               monkeypatch):
+    """`collocate solve` on a terminal: a progress line for the simulated baseline's solve and for the design's;
+    the result line gives the design's solve, the baseline's, the build and the whole command (summary.json's
+    ``seconds`` too), the parts adding up to less than the whole."""
+    monkeypatch.chdir(ROOT)
+    monkeypatch.setattr(__import__("sys").stdout, "isatty", lambda: True)
+    code = main(["solve", str(GUPTA), "--set", "mesh.interval_s=0.03", "--set", "contact_calibration.enabled=false",
+                 "-o", str(tmp_path / "out")])
+    out = capsys.readouterr().out
+    assert code == 0, out
+    labels = set(re.findall(r"\r([^\r\n]*?): iteration", out))
+    assert any(label.startswith("simulated baseline: ") for label in labels), labels
+    assert any(not label.startswith("simulated baseline") for label in labels), labels
+    seconds = json.loads((tmp_path / "out" / "summary.json").read_text())["seconds"]
+    assert set(seconds) == {"build", "simulated_baseline", "design", "total", "command"}
+    assert seconds["simulated_baseline"] > 0 and seconds["design"] > 0
+    assert seconds["build"] + seconds["simulated_baseline"] + seconds["design"] < seconds["total"] < seconds["command"]
+    line = next(line for line in out.splitlines() if line.startswith("Solve_Succeeded after"))
+    match = re.search(r"in ([\d.]+) s \(simulated baseline ([\d.]+) s, build ([\d.]+) s; ([\d.]+) s in all\)", line)
+    assert match, line
+    design, baseline, build, in_all = map(float, match.groups())
+    assert baseline == pytest.approx(seconds["simulated_baseline"], abs=0.051)
+    assert in_all >= design + baseline + build and in_all <= seconds["command"] + 0.051

@@ -3,6 +3,8 @@ problem file and write its outputs."""
 
 from __future__ import annotations
 
+import json
+import time
 from pathlib import Path
 
 from ..api import build
@@ -51,6 +53,13 @@ def run(args) -> int:
     for warning in solution.warnings:
         if warning not in shown:
             print(f"warning: {warning}")
-    print(solution.headline())
+    started = getattr(args, "started", None)
+    in_all = None
+    if started is not None:  # the whole command, from its start to its outputs written, also in summary.json
+        summary_file = out / "summary.json"
+        summary = json.loads(summary_file.read_text())
+        summary.setdefault("seconds", {})["command"] = in_all = time.perf_counter() - started
+        summary_file.write_text(json.dumps(summary, indent=2, default=float))
+    print(solution.headline(in_all_s=in_all))
     print(f"outputs in {out}")
     return 0 if solution.success else 1

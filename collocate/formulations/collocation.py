@@ -135,7 +135,13 @@ class CollocationProblem:
         ``simulated_baseline`` may name the ``simulated_baseline.npz`` of an earlier solve with the same baseline
         problem on the same points, which is then reused instead of solved. A knee-flexion-moment ceiling relative
         to the simulated baseline (``bounds.knee_flexion_moment_reference: simulated_baseline``) solves the
-        baseline first and bounds the design by its KFM peaks."""
+        baseline first and bounds the design by its KFM peaks.
+
+        Times (s): ``Solution.solve_seconds`` the design's solve, ``Solution.simulated_baseline_seconds`` the
+        simulated baseline's transcription and solve in this call (None when reused or not solved),
+        ``Solution.total_seconds`` the build and this whole call, outputs written."""
+        t_call = time.perf_counter()
+        built_seconds = self.build_seconds  # the build's stages so far (this call adds solver setup and others)
         out = Path(output_dir) if output_dir is not None else None
         if out is not None:
             check_output_folder(out, overwrite)
@@ -155,8 +161,12 @@ class CollocationProblem:
                 raise problem_error(self.problem, name, "simulated_baseline needs the simulated baseline solved, "
                                     "and it was turned off (drop --no-simulated-baseline, or set "
                                     "simulated_baseline: true in the study file)")
+        baseline_seconds = None
         if relative or start_there:
+            t_base = time.perf_counter()
             baseline = self._baseline(simulated_baseline, options, warm_start, progress)
+            if not isinstance(simulated_baseline, (str, os.PathLike)) and baseline is not None:
+                baseline_seconds = time.perf_counter() - t_base
         if relative:
             self._bound_by(baseline)
         if start_there and initial_guess is None and baseline is not None:
@@ -175,11 +185,18 @@ class CollocationProblem:
         result.solve_seconds += warm_seconds
         solution = Solution.from_result(self, tr, result, sum(stages.values()), peak_memory_mb(), timings)
         solution.ipopt_log = kept_log
+        if simulated_baseline is not False and baseline is None:
+            t_base = time.perf_counter()
+            baseline = self._baseline(simulated_baseline, options, warm_start, progress)
+            if not isinstance(simulated_baseline, (str, os.PathLike)) and baseline is not None:
+                baseline_seconds = time.perf_counter() - t_base
         if simulated_baseline is not False:
-            solution.simulated_baseline = (baseline if baseline is not None
-                                           else self._baseline(simulated_baseline, options, warm_start, progress))
+            solution.simulated_baseline = baseline
+        solution.simulated_baseline_seconds = baseline_seconds
+        solution.clock_start_s = t_call - built_seconds  # when the build started (perf_counter), for total_seconds
         if out is not None:
             write_outputs(solution, out)
+        solution.total_seconds = time.perf_counter() - solution.clock_start_s
         if verbose:
             print(solution.headline())
         if profile:

@@ -17,6 +17,7 @@ import math
 import os
 import platform
 import shutil
+import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -63,6 +64,12 @@ class Solution:
     simulated_baseline: object = None
     solver_message: str = ""  # Ipopt's own last words (its log's EXIT line; why it stopped when it failed)
     ipopt_log: str = field(default="", repr=False)  # Ipopt's full log when the solve had no output folder
+    #: s: the simulated baseline's transcription and solve in the same solve() call (None: reused or not solved)
+    simulated_baseline_seconds: float | None = None
+    #: s: the build and the whole solve() call, outputs written (None: not known, e.g. a solution read back)
+    total_seconds: float | None = None
+    #: perf_counter when the build started (None: not known); summary.json's seconds.total counts from it
+    clock_start_s: float | None = field(default=None, repr=False)
     _memo: dict = field(default_factory=dict, repr=False, compare=False)  # derived tables, computed once
 
     def write(self, out: str | os.PathLike, overwrite: bool = False) -> Path:
@@ -288,10 +295,11 @@ class Solution:
         return {f"{m}_peaks_nm": {"pre": base[f"{m}_peaks_nm"]["post"], "post": peaks[f"{m}_peaks_nm"]["post"]}
                 for m in ("kam", "kfm")}
 
-    def headline(self) -> str:
-        """The result line: status, iterations, times; the KAM and KFM peaks against the simulated baseline (same
-        model, contact and mesh, knee penalties off) with the measured trial beside them, and paper 004's outcome
-        against the simulated baseline (against the measured trial without one)."""
+    def headline(self, in_all_s: float | None = None) -> str:
+        """The result line: status, iterations, times (:func:`time_words`; ``in_all_s``: the whole command's
+        seconds, where the caller knows them, instead of :attr:`total_seconds`); the KAM and KFM peaks against the
+        simulated baseline (same model, contact and mesh, knee penalties off) with the measured trial beside them,
+        and paper 004's outcome against the simulated baseline (against the measured trial without one)."""
         peaks = self.peak_summary()
         fmt = lambda p: f"{p['pre'][0]:.1f}/{p['pre'][1]:.1f} → {p['post'][0]:.1f}/{p['post'][1]:.1f} N·m"  # noqa: E731
         versus = self.versus_simulated()
@@ -299,8 +307,7 @@ class Solution:
         verdict = outcome_words(result, "the simulated baseline" if versus is not None else "the trial")
         if not all(result["kfm_peaks_within_5_pct"]) and self.setup.problem.kfm_max_pct is None:
             verdict += " (bounds.knee_flexion_moment_max_pct bounds the KFM peaks)"
-        head = (f"{self.status} after {self.iterations} iterations in {self.solve_seconds:.1f} s "
-                f"(build {self.build_seconds:.1f} s)")
+        head = f"{self.status} after {self.iterations} iterations in {time_words(self, in_all_s)}"
         if not self.success:
             why = f" ({self.solver_message})" if self.solver_message else ""
             verdict = f"no solution{why}: the outputs are Ipopt's last iterate, not a result"
@@ -313,6 +320,30 @@ class Solution:
         return (f"{head}; against the simulated baseline (same model, contact and mesh, knee penalties off): KAM "
                 f"{fmt(versus['kam_peaks_nm'])}, KFM {fmt(versus['kfm_peaks_nm'])}; {verdict}{sources}; against the "
                 f"measured trial: {measured}")
+
+
+def time_words(solution, in_all_s: float | None = None) -> str:
+    """The times of the result line: "6.6 s (simulated baseline 30.6 s, build 9.2 s; 51.5 s in all)": the design's
+    solve, the simulated baseline's (when solved in the same call), the build and everything (``in_all_s``, else
+    the solution's ``total_seconds`` when known)."""
+    parts = []
+    baseline = getattr(solution, "simulated_baseline_seconds", None)
+    if baseline is not None:
+        parts.append(f"simulated baseline {baseline:.1f} s")
+    parts.append(f"build {solution.build_seconds:.1f} s")
+    total = in_all_s if in_all_s is not None else getattr(solution, "total_seconds", None)
+    return f"{solution.solve_seconds:.1f} s ({', '.join(parts)}" + (f"; {total:.1f} s in all)" if total is not None
+                                                                      else ")")
+
+
+def seconds_summary(solution) -> dict:
+    """``summary.json["seconds"]`` (s): ``build`` (the build's stages and the solver setup), ``simulated_baseline``
+    (its transcription and solve in the same call; None when reused or not solved), ``design`` (the design's
+    solve, its warm start included) and ``total`` (from the build's start to the outputs written; None when not
+    known). ``collocate solve`` adds ``command``: the whole command, from its process start."""
+    start = getattr(solution, "clock_start_s", None)
+    return {"build": solution.build_seconds, "simulated_baseline": solution.simulated_baseline_seconds,
+            "design": solution.solve_seconds, "total": None if start is None else time.perf_counter() - start}
 
 
 def _cues_or_none(model, motion, side: str, threshold_n: float, first_peak_s: float) -> dict | None:
@@ -450,6 +481,7 @@ def write_outputs(solution: Solution, out: Path) -> None:
     summary["cues"] = solution.cues(solution.trial_motion(),
                                     (summary["analysis"] or {}).get("event_threshold_n",
                                                                     solution.setup.problem.event_threshold_n))
+    summary["seconds"] = seconds_summary(solution)
     (out / "summary.json").write_text(json.dumps(summary, indent=2, default=float))
 
 
