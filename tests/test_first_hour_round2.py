@@ -238,3 +238,48 @@ def test_6_the_result_line_counts_the_simulated_baseline_and_the_whole_command(s
     design, baseline, build, in_all = map(float, match.groups())
     assert baseline == pytest.approx(seconds["simulated_baseline"], abs=0.051)
     assert in_all >= design + baseline + build and in_all <= seconds["command"] + 0.051
+
+
+# ---- 10. study progress shows from the start ---------------------------------------------------------------------
+def test_10_study_progress_shows_the_start_and_every_job_start(shared_data, tmp_path, capsys, monkeypatch):
+    """Without a terminal: a line when the study starts and one when a job starts, each with the counts and the
+    elapsed time, before the job's end; on a terminal the bar shows the study and its queue at once."""
+    import concurrent.futures as cf
+
+    from collocate.study import runner
+    from collocate.study.progress import Progress
+
+    class Pool:  # a job that ends at once, without a solve
+        def __init__(self, workers):
+            pass
+
+        def submit(self, spec):
+            print("(the job runs)")
+            future = cf.Future()
+            future.set_result({k: spec[k] for k in ("participant", "trial", "problem", "variant", "key")}
+                              | {"status": "error: stand-in", "seconds": 0.5})
+            return future
+
+        @staticmethod
+        def wait(futures):
+            return list(futures)
+
+        def close(self):
+            pass
+
+    monkeypatch.setattr(runner, "_ProcessPool", Pool)
+    run_study(load_study(_study(tmp_path, shared_data)), tmp_path / "out", workers=1, progress=False, report=False)
+    lines = capsys.readouterr().out.splitlines()
+    assert re.fullmatch(r"study warned: 1 jobs on 1 worker\(s\): queued 1, running 0, done 0, failed 0; elapsed "
+                        r"\d+ s", lines[0]), lines
+    assert lines[1] == "(the job runs)"
+    assert re.fullmatch(r"\[0/1\] rcnl/s0/gupta2022_kam_reduction: started \(queued 0, running 1, done 0, failed 0; "
+                        r"elapsed \d+ s\)", lines[2]), lines
+    assert re.match(r"\[1/1\] rcnl/s0/gupta2022_kam_reduction: error.*stand-in \(0\.5 s; queued 0, running 0, "
+                    r"done 1, failed 1; elapsed \d+ s\)", lines[3]), lines
+    bar = Progress(3, live=True)
+    bar.begin("twelve", 2)
+    bar.started("p/t/x")
+    err = capsys.readouterr().err
+    bar.close()
+    assert "study twelve" in err and "0/3" in err and "queued 2, done 0, running 1, failed 0" in err, err

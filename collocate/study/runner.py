@@ -212,7 +212,8 @@ def run_study(study: Study, output_dir, workers: int | None = None, scheduler: s
     """Run every job of ``study`` that has no result in ``output_dir`` yet; write ``study.json`` (after every job,
     atomically) and ``report.html``. ``workers``: parallel jobs (default: the study's); ``scheduler``: a Dask
     scheduler address (implies the dask executor); ``progress``: a live bar (default: when stderr is a terminal),
-    else one line per finished job on stdout."""
+    else lines on stdout: the study's start, and every job's start and end, with the counts and the elapsed time
+    (:class:`~collocate.study.progress.Progress`)."""
     t0 = time.perf_counter()
     out = Path(output_dir)
     out.mkdir(parents=True, exist_ok=True)
@@ -225,6 +226,7 @@ def run_study(study: Study, output_dir, workers: int | None = None, scheduler: s
             records[i] = _error_record(job, study)
     chains = _chains(study.jobs, study.warm_start)
     bar = Progress(len(study.jobs), live=sys.stderr.isatty() if progress is None else progress)
+    bar.begin(study.name, workers)
     for record in records.values():
         bar.finished(record)
     walkers = [(_Chain(out, study), c) for c in chains]
@@ -244,7 +246,7 @@ def run_study(study: Study, output_dir, workers: int | None = None, scheduler: s
                     executor = (_DaskPool(workers, scheduler) if scheduler or study.executor == "dask"
                                 else _ProcessPool(workers))
                 running[executor.submit(walker.spec(job, threads))] = (walker, items)
-                bar.started()
+                bar.started(job.name)
                 return
             records[i] = {**_base_record(job), **cached}
             walker.note(job, cached)
