@@ -24,6 +24,7 @@ from __future__ import annotations
 import copy
 import json
 import os
+import sys
 import time
 from dataclasses import dataclass, field
 from typing import ClassVar
@@ -322,12 +323,16 @@ class Synthesis:
     tracking_rms_deg: float  # joint-angle RMS difference synthetic − normative (deg)
 
 
-def synthesize(model: Model, gait: NormativeGait, mesh_s: float = SYNTHESIS_MESH_S, verbose: bool = False) -> Synthesis:
-    """Solve the synthesis OCP; its states and contact forces are the synthetic participant's data."""
+def synthesize(model: Model, gait: NormativeGait, mesh_s: float = SYNTHESIS_MESH_S, verbose: bool = False,
+               progress=False) -> Synthesis:
+    """Solve the synthesis OCP; its states and contact forces are the synthetic participant's data. ``verbose``:
+    Ipopt's own output; ``progress``: as :meth:`CollocationProblem.solve`'s (True: a line updated in place,
+    labelled "synthesis"; a callable; False: nothing)."""
     t0 = time.perf_counter()
     ocp = synthesis_ocp(model, gait, mesh_s)
     tr = transcribe(ocp)
-    result = run_ipopt(tr, {"print_level": 5 if verbose else 0})
+    result = run_ipopt(tr, {"print_level": 5 if verbose else 0},
+                       progress=collocation.iteration_report(progress, "synthesis"))
     values = tr.unpack(result.x)
     motion = motion_from_states(model, tr.times, values["q"], values["u"], "right")
     feet = {side: (r.force, r.cop, r.free_moment) for side, r in motion.feet.items()}
@@ -413,9 +418,10 @@ def _synthesis_record(s: Synthesis, mesh_s: float) -> dict:
             "target_grf_swing_factor": GRF_SWING_FACTOR, "normative_file": NORMATIVE_FILE.name}
 
 
-def build_participant(folder: Path, model: Model, mesh_s: float = SYNTHESIS_MESH_S, verbose: bool = False) -> dict:
+def build_participant(folder: Path, model: Model, mesh_s: float = SYNTHESIS_MESH_S, verbose: bool = False,
+                      progress=False) -> dict:
     """Steps 1–2: synthesize the participant's IK and GRF files into ``folder``; returns the synthesis record."""
-    synthesis = synthesize(model, load_normative(), mesh_s, verbose)
+    synthesis = synthesize(model, load_normative(), mesh_s, verbose, progress)
     write_trial(synthesis, model, folder)
     record = _synthesis_record(synthesis, mesh_s)
     (folder / "synthesis.json").write_text(json.dumps(record, indent=2), encoding="utf-8")
@@ -423,9 +429,15 @@ def build_participant(folder: Path, model: Model, mesh_s: float = SYNTHESIS_MESH
 
 
 def run_demo(folder="collocate-demo", transcription: str = "trapezoidal", verbose: bool = False,
-             reuse: bool = False) -> DemoResult:
-    """The whole demo into ``folder``; ``reuse`` keeps a synthetic participant already there."""
+             reuse: bool = False, progress=False, describe: bool = False) -> DemoResult:
+    """The whole demo into ``folder``; ``reuse`` keeps a synthetic participant already there. What it prints
+    follows ``collocate solve``: ``verbose``, Ipopt's own output of every solve; ``progress``, a progress line per
+    solve (synthesis, simulated baseline, design) as :meth:`CollocationProblem.solve`'s (None: when stdout is a
+    terminal and Ipopt's output is off); ``describe``, the built KAM problem (:meth:`CollocationProblem.describe`).
+    By default nothing is printed."""
     t0 = time.perf_counter()
+    if progress is None:
+        progress = sys.stdout.isatty() and not verbose
     folder = Path(folder)
     folder.mkdir(parents=True, exist_ok=True)
     model = load_model(MODEL_FILE)
@@ -433,12 +445,12 @@ def run_demo(folder="collocate-demo", transcription: str = "trapezoidal", verbos
     if reuse and record_file.is_file() and (folder / IK_FILE).is_file() and (folder / GRF_FILE).is_file():
         record = {**json.loads(record_file.read_text(encoding="utf-8")), "reused": True}
     else:
-        record = build_participant(folder, model, verbose=verbose)
+        record = build_participant(folder, model, verbose=verbose, progress=progress)
     t1 = time.perf_counter()
     problem = load_problem(write_problem(model, folder, transcription))
     # the demo folder is the demo's own: a rerun replaces its outputs (docs/demo.md)
-    solution = collocation.build(problem, verbose=verbose).solve(folder / "kam", verbose=verbose, ipopt_output=verbose,
-                                                                 overwrite=True)
+    solution = collocation.build(problem, verbose=describe).solve(folder / "kam", ipopt_output=verbose,
+                                                                  progress=progress, overwrite=True)
     seconds = {"synthesis": 0.0 if record.get("reused") else t1 - t0, "kam_build": solution.build_seconds,
                "kam_solve": solution.solve_seconds, "total": time.perf_counter() - t0}
     kam = json.loads((folder / "kam" / "summary.json").read_text(encoding="utf-8"))

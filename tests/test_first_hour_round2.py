@@ -283,3 +283,61 @@ def test_10_study_progress_shows_the_start_and_every_job_start(shared_data, tmp_
     err = capsys.readouterr().err
     bar.close()
     assert "study twelve" in err and "0/3" in err and "queued 2, done 0, running 1, failed 0" in err, err
+
+
+# ---- 4. the demo prints as `collocate solve` does ------------------------------------------------------------------
+class _Stop(Exception):
+    pass
+
+
+@pytest.mark.parametrize("flags, terminal, expected", [
+    ([], True, {"verbose": False, "progress": True, "ipopt_output": False, "describe": True}),
+    ([], False, {"verbose": False, "progress": False, "ipopt_output": False, "describe": True}),
+    (["--verbose"], True, {"verbose": True, "progress": False, "ipopt_output": True, "describe": True}),
+    (["--quiet"], True, {"verbose": False, "progress": False, "ipopt_output": False, "describe": False})])
+def test_4_the_demo_shows_ipopt_only_with_verbose_and_a_progress_line_on_a_terminal(tmp_path, monkeypatch, capsys,
+                                                                                     flags, terminal, expected):
+    """What `collocate demo` hands its three solves (the synthesis, the simulated baseline and the design, stood in
+    for here): Ipopt's own output only with --verbose, a progress line on a terminal, with --quiet neither nor
+    the problem summary; and the synthesis's progress reaches its Ipopt run."""
+    import sys
+
+    from collocate import demo
+
+    seen = {}
+    monkeypatch.setattr(sys.stdout, "isatty", lambda: terminal)
+
+    def participant(folder, model, verbose=False, progress=False):
+        seen.update(verbose=verbose, progress=progress)
+        for name in (demo.IK_FILE, demo.GRF_FILE):  # the problem file names them
+            (folder / name).write_text("")
+        return {"status": "stand-in"}
+
+    class Built:
+        def solve(self, output_dir=None, **options):
+            seen.update(ipopt_output=options.get("ipopt_output", False), solve_progress=options.get("progress"))
+            raise _Stop
+
+    def build(problem, verbose=False, **_):
+        seen["describe"] = verbose
+        return Built()
+
+    monkeypatch.setattr(demo, "build_participant", participant)
+    monkeypatch.setattr(demo.collocation, "build", build)
+    with pytest.raises(_Stop):
+        main(["demo", "-o", str(tmp_path / "demo"), *flags])
+    assert seen.pop("solve_progress") == seen["progress"]
+    assert seen == expected
+    assert capsys.readouterr().out == ""
+
+    def ipopt(tr, options, progress=None):  # the synthesis's own Ipopt run
+        seen.update(print_level=options["print_level"], reports=progress)
+        raise _Stop
+
+    monkeypatch.setattr(demo, "transcribe", lambda ocp: None)
+    monkeypatch.setattr(demo, "run_ipopt", ipopt)
+    with pytest.raises(_Stop):
+        demo.synthesize(load_model(demo.MODEL_FILE), demo.load_normative(), verbose=seen["verbose"],
+                        progress=seen["progress"])
+    assert seen["print_level"] == (5 if seen["verbose"] else 0)
+    assert (seen["reports"] is not None) == seen["progress"]
