@@ -341,3 +341,56 @@ def test_4_the_demo_shows_ipopt_only_with_verbose_and_a_progress_line_on_a_termi
                         progress=seen["progress"])
     assert seen["print_level"] == (5 if seen["verbose"] else 0)
     assert (seen["reports"] is not None) == seen["progress"]
+
+
+# ---- 5. the report states each peak once -------------------------------------------------------------------------
+@pytest.mark.slow
+@pytest.mark.solve
+def test_5_the_report_states_each_knee_moment_peak_once_naming_its_reference(shared_data, tmp_path):
+    """A solved folder (30 ms mesh, with its simulated baseline) and its report: every number the page shows for a
+    knee-moment peak in N·m (headline, table, trial and mean) is summary.json's ``kam_peaks_nm`` / ``kfm_peaks_nm``
+    / ``simulated_baseline`` value of that peak, and the analysis's peaks are the solve's; the table's headers name
+    the reference of each column."""
+    from .test_report import Page
+
+    folder = tmp_path / "solved"
+    import collocate
+
+    collocate.build(GUPTA, ["mesh.interval_s=0.03", "contact_calibration.enabled=false"]).solve(folder)
+    summary = json.loads((folder / "summary.json").read_text())
+    for m in ("kam", "kfm"):
+        for i, k in enumerate(("first", "second")):
+            for part in ("pre", "post"):
+                assert summary["analysis"][m][part][f"{k}_peak_nm"] == pytest.approx(
+                    summary[f"{m}_peaks_nm"][part][i], abs=1e-9), (m, k, part)
+            assert summary["simulated_baseline"]["analysis"][m]["post"][f"{k}_peak_nm"] == pytest.approx(
+                summary[f"{m}_peaks_nm"]["post"][i], abs=1e-9)
+    page_file = tmp_path / "report.html"
+    assert main(["report", str(folder), "-o", str(page_file)]) == 0
+    text = page_file.read_text(encoding="utf-8")
+    shown = {}  # (moment, peak, reference) -> the values the page shows for it
+    for attrs, value in Page(text).numbers:
+        if attrs.get("data-stat") == "sd":  # one trial: no SD
+            continue
+        key = attrs["data-key"].removeprefix("analysis.")
+        found = (re.fullmatch(r"(kam|kfm)_peaks_nm\.(pre|post)\.([01])", key)
+                 or re.fullmatch(r"simulated_baseline\.(kam|kfm)_peaks_nm\.()([01])", key))
+        old = re.fullmatch(r"(kam|kfm)\.(pre|post)\.(first|second)_peak_nm", key)  # the analysis's, in N·m
+        if found:
+            m, part, i = found.groups()
+            shown.setdefault((m, int(i), part or "simulated_baseline"), set()).add(value)
+        elif old:
+            m, part, k = old.groups()
+            shown.setdefault((m, ("first", "second").index(k), part), set()).add(value)
+    for m in ("kam", "kfm"):
+        for i in range(2):
+            for part, expected in (("pre", summary[f"{m}_peaks_nm"]["pre"][i]),
+                                   ("post", summary[f"{m}_peaks_nm"]["post"][i]),
+                                   ("simulated_baseline", summary["simulated_baseline"][f"{m}_peaks_nm"][i])):
+                values = shown.get((m, i, part), set())
+                assert values and all(abs(float(v) - expected) <= 0.0051 for v in values), (m, i, part, values,
+                                                                                           expected)
+    headers = html.unescape(text)
+    for label in ("KFM second peak, measured trial (N·m)", "KFM second peak, simulated baseline (N·m)",
+                  "KFM second peak, design (N·m)", "KFM second peak, design vs measured trial (%)"):
+        assert label in headers, label

@@ -157,7 +157,7 @@ def test_numbers_match_summary_json(report, solved):
             trial_values += 1
         elif attrs["data-key"].startswith(("kam_peaks_nm.", "kfm_peaks_nm.", "simulated_baseline.")):  # the solve's own
             values = np.array([leaf(s, attrs["data-key"]) for s in stored.values()], float) * scale
-            expected = values.mean()
+            expected = values.mean() if attrs["data-stat"] == "mean" else values.std(ddof=1)
             stats_checked.add((attrs["data-key"], attrs["data-stat"]))
         else:
             values = np.array([leaf(s["analysis"], attrs["data-key"]) for s in stored.values()], float) * scale
@@ -171,8 +171,10 @@ def test_numbers_match_summary_json(report, solved):
             decimals = len(text.split(".")[1]) if "." in text else 0
             assert abs(float(text) - expected) <= 0.5 * 10 ** -decimals + 1e-9, (attrs, text, expected)
     assert trial_values > 100
-    for key in ("kam.pre.first_peak_nm", "kam.post.first_peak_nm", "kam.pre.second_peak_nm",
-                "kam.post.second_peak_nm", "kfm.pre.first_peak_nm", "kfm.post.first_peak_nm",
+    # the N·m peaks are summary.json's (issue 43 item 5), the %BW·Ht ones and the rest the analyses'
+    for key in ("kam_peaks_nm.pre.0", "kam_peaks_nm.post.0", "kam_peaks_nm.pre.1", "kam_peaks_nm.post.1",
+                "kfm_peaks_nm.pre.0", "kfm_peaks_nm.post.0", "kfm_peaks_nm.change_pct.1",
+                "simulated_baseline.kfm_peaks_nm.1", "kam.pre.first_peak_pct_bw_ht", "kfm.post.second_peak_pct_bw_ht",
                 "lever_arm.change.frontal_abs_m", "step.change.step_width_m"):
         assert (key, "mean") in stats_checked and (key, "sd") in stats_checked, key
 

@@ -799,11 +799,12 @@ class InverseSolution:
                  names=np.array(self.setup.curves.names()), times=self.times)
         summary = self.summary()
         peaks = self.peaks()
+        post = {m: peaks[m]["post"] for m in ("kam", "kfm")}  # the solve's own peaks, stated once
         summary["analysis"] = analysis_or_error(model, pre, self.motion(), p,
-                                                {m: peaks[m]["pre"] for m in ("kam", "kfm")})
+                                                {m: peaks[m]["pre"] for m in ("kam", "kfm")}, post)
         nominal = self.nominal()
         nominal_analysis = analysis_or_error(model, nominal.motion(), self.motion(), p,
-                                             {m: peaks[m]["nominal"] for m in ("kam", "kfm")})
+                                             {m: peaks[m]["nominal"] for m in ("kam", "kfm")}, post)
         summary["outcome"] = {
             "vs_measured": outcome({f"{m}_peaks_nm": {"pre": peaks[m]["pre"], "post": peaks[m]["post"]}
                                     for m in ("kam", "kfm")}, summary["analysis"]),

@@ -472,7 +472,8 @@ def write_outputs(solution: Solution, out: Path) -> None:
             "kam_peaks_nm": base_peaks["kam_peaks_nm"]["post"], "kfm_peaks_nm": base_peaks["kfm_peaks_nm"]["post"],
             "tracking_quality": base.tracking_quality(),
             "analysis": analysis_or_error(solution.model, base.motion(), solution.motion(), solution.setup.problem,
-                                           {m: base_peaks[f"{m}_peaks_nm"]["post"] for m in ("kam", "kfm")})}
+                                           {m: base_peaks[f"{m}_peaks_nm"]["post"] for m in ("kam", "kfm")},
+                                           {m: summary[f"{m}_peaks_nm"]["post"] for m in ("kam", "kfm")})}
         versus = {f"{m}_peaks_nm": {"pre": base_peaks[f"{m}_peaks_nm"]["post"],
                                     "post": summary[f"{m}_peaks_nm"]["post"]} for m in ("kam", "kfm")}
         summary["outcome"]["vs_simulated"] = outcome(versus, summary["simulated_baseline"]["analysis"])
@@ -532,13 +533,15 @@ def write_reproduction(solution: Solution, out: Path) -> dict:
     write_trial(out, model, pre)
     peaks = solution.peak_summary()
     return analysis_or_error(model, pre, solution.motion(), problem,
-                              {m: peaks[f"{m}_peaks_nm"]["pre"] for m in ("kam", "kfm")})
+                             {m: peaks[f"{m}_peaks_nm"]["pre"] for m in ("kam", "kfm")},
+                             {m: peaks[f"{m}_peaks_nm"]["post"] for m in ("kam", "kfm")})
 
 
-def analysis_or_error(model, pre, post, problem, pre_peaks_nm: dict | None = None) -> dict:
+def analysis_or_error(model, pre, post, problem, pre_peaks_nm: dict | None = None,
+                      post_peaks_nm: dict | None = None) -> dict:
     """:func:`_analysis`, or ``{"error": ...}`` when a motion lacks a gait event it needs."""
     try:
-        return _analysis(model, pre, post, problem, pre_peaks_nm)
+        return _analysis(model, pre, post, problem, pre_peaks_nm, post_peaks_nm)
     except CollocateError as exc:
         return {"error": str(exc)}
 
@@ -560,15 +563,19 @@ def outcome(peaks: dict, analysis: dict) -> dict:
             "met": paper_outcome(peaks)["met"]}
 
 
-def _analysis(model, pre, post, problem, pre_peaks_nm: dict | None = None) -> dict:
+def _analysis(model, pre, post, problem, pre_peaks_nm: dict | None = None, post_peaks_nm: dict | None = None) -> dict:
     """``summaries.summarize`` at the problem's event threshold; when either motion's affected foot is already
     loaded above it at the window's first point (a contact model touching early has no heel strike in the
     window), the threshold is raised for both motions to the next 5 N above that load, and recorded.
-    ``pre_peaks_nm``: the solve's own pre knee-moment peaks (N·m), so that every "pre" of a solve is one number."""
+    ``pre_peaks_nm``, ``post_peaks_nm``: the solve's own knee-moment peaks (N·m; summary.json's ``kam_peaks_nm``
+    and ``kfm_peaks_nm``, over the trial's stance), so that every peak of a solve is one number: recomputed here from
+    the post motion, over the stance its own contact gives, they differed (issue 43 item 5: the demo's report gave
+    its second KFM peak after the design as 36.83 N·m in the headline and 38.59 N·m in the table)."""
     side, threshold = problem.affected_side, problem.event_threshold_n
     start_load = max(float(m.foot(side).force[0, 1]) for m in (pre, post))
     used = threshold if start_load <= threshold else 5.0 * math.floor(start_load / 5.0 + 1.0)
-    out = summaries.summarize(model, pre, post, side, problem.height_m, problem.mass_kg, used, pre_peaks_nm)
+    out = summaries.summarize(model, pre, post, side, problem.height_m, problem.mass_kg, used, pre_peaks_nm,
+                              post_peaks_nm)
     out["event_threshold_n"] = used
     if used != threshold:
         out["note"] = (f"event threshold raised from {threshold:g} N to {used:g} N: the {side} foot carries "

@@ -175,16 +175,18 @@ def _pre_post_change(pre: dict, post: dict) -> dict:
 
 
 def summarize(model: Model, motion_pre: Motion, motion_post: Motion, side: str, height_m: float,
-              mass_kg: float, threshold_n: float = DEFAULT_THRESHOLD_N, pre_peaks_nm: dict | None = None) -> dict:
+              mass_kg: float, threshold_n: float = DEFAULT_THRESHOLD_N, pre_peaks_nm: dict | None = None,
+              post_peaks_nm: dict | None = None) -> dict:
     """Every §3 analysis of one trial, pre (experiment) vs post (simulation), JSON-ready (units in the keys).
 
     Keys: ``kam``/``kfm`` (peaks pre/post in N·m, %BW·Ht, N·m/kg and their changes, ``change_percent`` of the
     N·m peaks), ``critical_coordinates`` (over the two motions' windows, each normalised to 101 samples),
     ``step`` and ``lever_arm`` (pre, post, change), ``foot_progression_angle_deg`` (pre, post, change).
-    ``pre_peaks_nm``: the pre knee-moment peaks when computed already (see :func:`knee_moment_summary`).
+    ``pre_peaks_nm``, ``post_peaks_nm``: the pre / post knee-moment peaks when computed already (a solve's own,
+    over the trial's stance; see :func:`knee_moment_summary`), so that a solve states each peak once.
     """
     moments = {"pre": knee_moment_summary(model, motion_pre, side, mass_kg, height_m, threshold_n, pre_peaks_nm),
-               "post": knee_moment_summary(model, motion_post, side, mass_kg, height_m, threshold_n)}
+               "post": knee_moment_summary(model, motion_post, side, mass_kg, height_m, threshold_n, post_peaks_nm)}
     out = {"side": side, "mass_kg": mass_kg, "height_m": height_m}
     for key in ("kam", "kfm"):
         pre, post = moments["pre"][key], moments["post"][key]

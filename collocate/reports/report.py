@@ -32,8 +32,6 @@ from ..errors import DataError
 from ..model.model import load_model
 
 SCALE = {"cm": 100.0}  # displayed unit -> factor from the stored SI value
-PEAK_COLUMNS = [(f"{m}.{p}.{k}_peak_nm", f"{m.upper()} {k} peak {p} (N·m)", "N·m")
-                for m in ("kam", "kfm") for k in ("first", "second") for p in ("pre", "post", "change")]
 PCT_COLUMNS = [(f"{m}.{p}.{k}_peak_pct_bw_ht", f"{m.upper()} {k} peak {p} (%BW·Ht)", "%BW·Ht")
                for m in ("kam", "kfm") for k in ("first", "second") for p in ("pre", "post")]
 STEP_COLUMNS = [(f"step.{p}.{k}", f"{label} {p} ({unit})", unit)
@@ -222,6 +220,38 @@ def metric_table(results, columns, stats: dict, caption: str) -> str:
             f"<tbody>{''.join(rows)}</tbody></table>")
 
 
+#: the peaks table's columns per peak: (summary.json key with {m} the moment and {i} the peak, header, unit)
+PEAK_REFERENCES = (("{m}_peaks_nm.pre.{i}", "measured trial (N·m)", "N·m"),
+                   ("simulated_baseline.{m}_peaks_nm.{i}", "simulated baseline (N·m)", "N·m"),
+                   ("{m}_peaks_nm.post.{i}", "design (N·m)", "N·m"),
+                   ("{m}_peaks_nm.change_pct.{i}", "design vs measured trial (%)", "%"))
+
+
+def peak_table(results, moment: str) -> str:
+    """The KAM or KFM (``moment``) peaks of each trial as summary.json states them (the solve computed each once):
+    the measured trial's (its inverse dynamics), the simulated baseline's (where every trial has one), the
+    design's and its change against the measured trial; then their mean and SD over the trials."""
+    simulated = all(_get(r.summary, f"simulated_baseline.{moment}_peaks_nm") for r in results)
+    columns = [(key.format(m=moment, i=i), f"{moment.upper()} {k} peak, {label}", unit)
+               for i, k in enumerate(("first", "second")) for key, label, unit in PEAK_REFERENCES
+               if simulated or not key.startswith("simulated_baseline")]
+    head = "".join(f"<th>{_e(label)}</th>" for _, label, _ in columns)
+    rows = ["<tr><th>" + _e(r.name) + "</th>" + "".join(f"<td>{number(_get(r.summary, k), k, u, trial=r.name)}</td>"
+                                                        for k, _, u in columns) + "</tr>" for r in results]
+    for stat in ("mean", "sd"):
+        cells = []
+        for key, _, unit in columns:
+            values = [v for v in (_get(r.summary, key) for r in results) if v is not None]
+            value = (float(np.mean(values)) if stat == "mean" else float(np.std(values, ddof=1))) \
+                if len(values) > (stat == "sd") else None
+            cells.append(f"<td>{number(value, key, unit, stat=stat)}</td>")
+        rows.append(f"<tr class='stat'><th>participant {stat} (n={len(results)})</th>{''.join(cells)}</tr>")
+    name = {"kam": "adduction (KAM)", "kfm": "flexion (KFM)"}[moment]
+    return (f"<table><caption>External knee {_e(name)} moment peaks, N·m (summary.json {moment}_peaks_nm: "
+            f"the measured trial's inverse dynamics, the simulated baseline, the design)</caption><thead><tr>"
+            f"<th>trial</th>{head}</tr></thead><tbody>{''.join(rows)}</tbody></table>")
+
+
 def participant_stats(results) -> tuple[dict, list]:
     """({metric: {"mean", "sd", "n"}}, consistent critical coordinates) of the trials' analyses."""
     table = summaries.participant_table([r.analysis for r in results if "kam" in r.analysis])
@@ -249,8 +279,9 @@ def headline(results, stats: dict) -> str:
         peaks = _peak_means(results, f"{m}_peaks_nm")
         for i, k in enumerate(("first", "second")):
             show = lambda part, unit: number(peaks[part][i], f"{m}_peaks_nm.{part}.{i}", unit, stat="mean")  # noqa: E731
-            items.append(f"<li>{name}, {k} peak: {show('pre', 'N·m')} → {show('post', 'N·m')} N·m "
-                         f"(change {show('change_pct', '%')} %)</li>")
+            items.append(f"<li>{name}, {k} peak: measured trial {show('pre', 'N·m')} → design "
+                         f"{show('post', 'N·m')} N·m (change against the measured trial {show('change_pct', '%')} "
+                         "%)</li>")
     items.append(f"<li>Frontal-plane GRF lever arm about the knee (mean |·| over stance): "
                  f"{mean('lever_arm.pre.frontal_abs_m', 'cm')} → {mean('lever_arm.post.frontal_abs_m', 'cm')} cm "
                  f"(change {mean('lever_arm.change.frontal_abs_m', 'cm')} cm)</li>")
@@ -449,8 +480,9 @@ def _design_sections(results, renderer: str, title: str = "") -> list:
     suffix, anchor = (f": {title}", "-" + str(abs(hash(title)) % 10**8)) if title else ("", "")
     return [
         _section("Headline" + suffix, headline(results, stats) + _notes(results), "headline" + anchor),
-        _section("Knee-moment peaks" + suffix, metric_table(results, PEAK_COLUMNS, stats, "External knee moments, N·m")
-                 + metric_table(results, PCT_COLUMNS, stats, "External knee moments, %BW·Ht"), "peaks" + anchor),
+        _section("Knee-moment peaks" + suffix, peak_table(results, "kam") + peak_table(results, "kfm")
+                 + metric_table(results, PCT_COLUMNS, stats, "External knee moments, %BW·Ht (pre = the measured "
+                                "trial, post = the design)"), "peaks" + anchor),
         _section("Step parameters and foot progression" + suffix, metric_table(results, STEP_COLUMNS, stats, "Step")
                  + metric_table(results, FPA_COLUMNS, stats, "Foot progression angle"), "steps" + anchor),
         _section("GRF lever arms about the knee" + suffix, metric_table(results, LEVER_COLUMNS, stats,
