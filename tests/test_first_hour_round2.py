@@ -321,3 +321,188 @@ def test_the_solver_table_has_one_column_per_run_not_per_goal():
     head = re.search(r"<thead><tr>(.*?)</tr></thead>", solver_section(runs)).group(1)
     assert head.count("<th>") == 3  # quantity, run0, run1: twelve goals make rows, not 24 columns
     assert "overflow-x:auto" in STYLE  # a wider table scrolls inside the page instead of widening it
+
+
+# ---- 6. the result line gives every solve's time and the whole command's --------------------------------------
+@pytest.mark.slow
+@pytest.mark.solve
+def test_6_the_result_line_counts_the_simulated_baseline_and_the_whole_command(shared_data, tmp_path, capsys,
+                                                                               monkeypatch):
+    """`collocate solve` on a terminal: a progress line for the simulated baseline's solve and for the design's;
+    the result line gives the design's solve, the baseline's, the build and the whole command (summary.json's
+    ``seconds`` too), the parts adding up to less than the whole."""
+    monkeypatch.chdir(ROOT)
+    monkeypatch.setattr(__import__("sys").stdout, "isatty", lambda: True)
+    code = main(["solve", str(GUPTA), "--set", "mesh.interval_s=0.03", "--set", "contact_calibration.enabled=false",
+                 "-o", str(tmp_path / "out")])
+    out = capsys.readouterr().out
+    assert code == 0, out
+    labels = set(re.findall(r"\r([^\r\n]*?): iteration", out))
+    assert any(label.startswith("simulated baseline: ") for label in labels), labels
+    assert any(not label.startswith("simulated baseline") for label in labels), labels
+    seconds = json.loads((tmp_path / "out" / "summary.json").read_text())["seconds"]
+    assert set(seconds) == {"build", "simulated_baseline", "design", "total", "command"}
+    assert seconds["simulated_baseline"] > 0 and seconds["design"] > 0
+    assert seconds["build"] + seconds["simulated_baseline"] + seconds["design"] < seconds["total"] < seconds["command"]
+    line = next(line for line in out.splitlines() if line.startswith("Solve_Succeeded after"))
+    match = re.search(r"in ([\d.]+) s \(simulated baseline ([\d.]+) s, build ([\d.]+) s; ([\d.]+) s in all\)", line)
+    assert match, line
+    design, baseline, build, in_all = map(float, match.groups())
+    assert baseline == pytest.approx(seconds["simulated_baseline"], abs=0.051)
+    assert in_all >= design + baseline + build and in_all <= seconds["command"] + 0.051
+
+
+# ---- 10. study progress shows from the start ---------------------------------------------------------------------
+def test_10_study_progress_shows_the_start_and_every_job_start(shared_data, tmp_path, capsys, monkeypatch):
+    """Without a terminal: a line when the study starts and one when a job starts, each with the counts and the
+    elapsed time, before the job's end; on a terminal the bar shows the study and its queue at once."""
+    import concurrent.futures as cf
+
+    from collocate.study import runner
+    from collocate.study.progress import Progress
+
+    class Pool:  # a job that ends at once, without a solve
+        def __init__(self, workers):
+            pass
+
+        def submit(self, spec):
+            print("(the job runs)")
+            future = cf.Future()
+            future.set_result({k: spec[k] for k in ("participant", "trial", "problem", "variant", "key")}
+                              | {"status": "error: stand-in", "seconds": 0.5})
+            return future
+
+        @staticmethod
+        def wait(futures):
+            return list(futures)
+
+        def close(self):
+            pass
+
+    monkeypatch.setattr(runner, "_ProcessPool", Pool)
+    run_study(load_study(_study(tmp_path, shared_data)), tmp_path / "out", workers=1, progress=False, report=False)
+    lines = capsys.readouterr().out.splitlines()
+    assert re.fullmatch(r"study warned: 1 jobs on 1 worker\(s\): queued 1, running 0, done 0, failed 0; elapsed "
+                        r"\d+ s", lines[0]), lines
+    assert lines[1] == "(the job runs)"
+    assert re.fullmatch(r"\[0/1\] rcnl/s0/gupta2022_kam_reduction: started \(queued 0, running 1, done 0, failed 0; "
+                        r"elapsed \d+ s\)", lines[2]), lines
+    assert re.match(r"\[1/1\] rcnl/s0/gupta2022_kam_reduction: error.*stand-in \(0\.5 s; queued 0, running 0, "
+                    r"done 1, failed 1; elapsed \d+ s\)", lines[3]), lines
+    bar = Progress(3, live=True)
+    bar.begin("twelve", 2)
+    bar.started("p/t/x")
+    err = capsys.readouterr().err
+    bar.close()
+    assert "study twelve" in err and "0/3" in err and "queued 2, done 0, running 1, failed 0" in err, err
+
+
+# ---- 4. the demo prints as `collocate solve` does ------------------------------------------------------------------
+class _Stop(Exception):
+    pass
+
+
+@pytest.mark.parametrize("flags, terminal, expected", [
+    ([], True, {"verbose": False, "progress": True, "ipopt_output": False, "describe": True}),
+    ([], False, {"verbose": False, "progress": False, "ipopt_output": False, "describe": True}),
+    (["--verbose"], True, {"verbose": True, "progress": False, "ipopt_output": True, "describe": True}),
+    (["--quiet"], True, {"verbose": False, "progress": False, "ipopt_output": False, "describe": False})])
+def test_4_the_demo_shows_ipopt_only_with_verbose_and_a_progress_line_on_a_terminal(tmp_path, monkeypatch, capsys,
+                                                                                     flags, terminal, expected):
+    """What `collocate demo` hands its three solves (the synthesis, the simulated baseline and the design, stood in
+    for here): Ipopt's own output only with --verbose, a progress line on a terminal, with --quiet neither nor
+    the problem summary; and the synthesis's progress reaches its Ipopt run."""
+    import sys
+
+    from collocate import demo
+
+    seen = {}
+    monkeypatch.setattr(sys.stdout, "isatty", lambda: terminal)
+
+    def participant(folder, model, verbose=False, progress=False):
+        seen.update(verbose=verbose, progress=progress)
+        for name in (demo.IK_FILE, demo.GRF_FILE):  # the problem file names them
+            (folder / name).write_text("")
+        return {"status": "stand-in"}
+
+    class Built:
+        def solve(self, output_dir=None, **options):
+            seen.update(ipopt_output=options.get("ipopt_output", False), solve_progress=options.get("progress"))
+            raise _Stop
+
+    def build(problem, verbose=False, **_):
+        seen["describe"] = verbose
+        return Built()
+
+    monkeypatch.setattr(demo, "build_participant", participant)
+    monkeypatch.setattr(demo.collocation, "build", build)
+    with pytest.raises(_Stop):
+        main(["demo", "-o", str(tmp_path / "demo"), *flags])
+    assert seen.pop("solve_progress") == seen["progress"]
+    assert seen == expected
+    assert capsys.readouterr().out == ""
+
+    def ipopt(tr, options, progress=None):  # the synthesis's own Ipopt run
+        seen.update(print_level=options["print_level"], reports=progress)
+        raise _Stop
+
+    monkeypatch.setattr(demo, "transcribe", lambda ocp: None)
+    monkeypatch.setattr(demo, "run_ipopt", ipopt)
+    with pytest.raises(_Stop):
+        demo.synthesize(load_model(demo.MODEL_FILE), demo.load_normative(), verbose=seen["verbose"],
+                        progress=seen["progress"])
+    assert seen["print_level"] == (5 if seen["verbose"] else 0)
+    assert (seen["reports"] is not None) == seen["progress"]
+
+
+# ---- 5. the report states each peak once -------------------------------------------------------------------------
+@pytest.mark.slow
+@pytest.mark.solve
+def test_5_the_report_states_each_knee_moment_peak_once_naming_its_reference(shared_data, tmp_path):
+    """A solved folder (30 ms mesh, with its simulated baseline) and its report: every number the page shows for a
+    knee-moment peak in N·m (headline, table, trial and mean) is summary.json's ``kam_peaks_nm`` / ``kfm_peaks_nm``
+    / ``simulated_baseline`` value of that peak, and the analysis's peaks are the solve's; the table's headers name
+    the reference of each column."""
+    from .test_report import Page
+
+    folder = tmp_path / "solved"
+    import collocate
+
+    collocate.build(GUPTA, ["mesh.interval_s=0.03", "contact_calibration.enabled=false"]).solve(folder)
+    summary = json.loads((folder / "summary.json").read_text())
+    for m in ("kam", "kfm"):
+        for i, k in enumerate(("first", "second")):
+            for part in ("pre", "post"):
+                assert summary["analysis"][m][part][f"{k}_peak_nm"] == pytest.approx(
+                    summary[f"{m}_peaks_nm"][part][i], abs=1e-9), (m, k, part)
+            assert summary["simulated_baseline"]["analysis"][m]["post"][f"{k}_peak_nm"] == pytest.approx(
+                summary[f"{m}_peaks_nm"]["post"][i], abs=1e-9)
+    page_file = tmp_path / "report.html"
+    assert main(["report", str(folder), "-o", str(page_file)]) == 0
+    text = page_file.read_text(encoding="utf-8")
+    shown = {}  # (moment, peak, reference) -> the values the page shows for it
+    for attrs, value in Page(text).numbers:
+        if attrs.get("data-stat") == "sd":  # one trial: no SD
+            continue
+        key = attrs["data-key"].removeprefix("analysis.")
+        found = (re.fullmatch(r"(kam|kfm)_peaks_nm\.(pre|post)\.([01])", key)
+                 or re.fullmatch(r"simulated_baseline\.(kam|kfm)_peaks_nm\.()([01])", key))
+        old = re.fullmatch(r"(kam|kfm)\.(pre|post)\.(first|second)_peak_nm", key)  # the analysis's, in N·m
+        if found:
+            m, part, i = found.groups()
+            shown.setdefault((m, int(i), part or "simulated_baseline"), set()).add(value)
+        elif old:
+            m, part, k = old.groups()
+            shown.setdefault((m, ("first", "second").index(k), part), set()).add(value)
+    for m in ("kam", "kfm"):
+        for i in range(2):
+            for part, expected in (("pre", summary[f"{m}_peaks_nm"]["pre"][i]),
+                                   ("post", summary[f"{m}_peaks_nm"]["post"][i]),
+                                   ("simulated_baseline", summary["simulated_baseline"][f"{m}_peaks_nm"][i])):
+                values = shown.get((m, i, part), set())
+                assert values and all(abs(float(v) - expected) <= 0.0051 for v in values), (m, i, part, values,
+                                                                                           expected)
+    headers = html.unescape(text)
+    for label in ("KFM second peak, measured trial (N·m)", "KFM second peak, simulated baseline (N·m)",
+                  "KFM second peak, design (N·m)", "KFM second peak, design vs measured trial (%)"):
+        assert label in headers, label

@@ -17,6 +17,7 @@ import math
 import os
 import platform
 import shutil
+import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -63,6 +64,12 @@ class Solution:
     simulated_baseline: object = None
     solver_message: str = ""  # Ipopt's own last words (its log's EXIT line; why it stopped when it failed)
     ipopt_log: str = field(default="", repr=False)  # Ipopt's full log when the solve had no output folder
+    #: s: the simulated baseline's transcription and solve in the same solve() call (None: reused or not solved)
+    simulated_baseline_seconds: float | None = None
+    #: s: the build and the whole solve() call, outputs written (None: not known, e.g. a solution read back)
+    total_seconds: float | None = None
+    #: perf_counter when the build started (None: not known); summary.json's seconds.total counts from it
+    clock_start_s: float | None = field(default=None, repr=False)
     _memo: dict = field(default_factory=dict, repr=False, compare=False)  # derived tables, computed once
 
     def write(self, out: str | os.PathLike, overwrite: bool = False) -> Path:
@@ -288,10 +295,11 @@ class Solution:
         return {f"{m}_peaks_nm": {"pre": base[f"{m}_peaks_nm"]["post"], "post": peaks[f"{m}_peaks_nm"]["post"]}
                 for m in ("kam", "kfm")}
 
-    def headline(self) -> str:
-        """The result line: status, iterations, times; the KAM and KFM peaks against the simulated baseline (same
-        model, contact and mesh, knee penalties off) with the measured trial beside them, and paper 004's outcome
-        against the simulated baseline (against the measured trial without one)."""
+    def headline(self, in_all_s: float | None = None) -> str:
+        """The result line: status, iterations, times (:func:`time_words`; ``in_all_s``: the whole command's
+        seconds, where the caller knows them, instead of :attr:`total_seconds`); the KAM and KFM peaks against the
+        simulated baseline (same model, contact and mesh, knee penalties off) with the measured trial beside them,
+        and paper 004's outcome against the simulated baseline (against the measured trial without one)."""
         peaks = self.peak_summary()
         fmt = lambda p: f"{p['pre'][0]:.1f}/{p['pre'][1]:.1f} → {p['post'][0]:.1f}/{p['post'][1]:.1f} N·m"  # noqa: E731
         versus = self.versus_simulated()
@@ -299,8 +307,7 @@ class Solution:
         verdict = outcome_words(result, "the simulated baseline" if versus is not None else "the trial")
         if not all(result["kfm_peaks_within_5_pct"]) and self.setup.problem.kfm_max_pct is None:
             verdict += " (bounds.knee_flexion_moment_max_pct bounds the KFM peaks)"
-        head = (f"{self.status} after {self.iterations} iterations in {self.solve_seconds:.1f} s "
-                f"(build {self.build_seconds:.1f} s)")
+        head = f"{self.status} after {self.iterations} iterations in {time_words(self, in_all_s)}"
         if not self.success:
             why = f" ({self.solver_message})" if self.solver_message else ""
             verdict = f"no solution{why}: the outputs are Ipopt's last iterate, not a result"
@@ -313,6 +320,30 @@ class Solution:
         return (f"{head}; against the simulated baseline (same model, contact and mesh, knee penalties off): KAM "
                 f"{fmt(versus['kam_peaks_nm'])}, KFM {fmt(versus['kfm_peaks_nm'])}; {verdict}{sources}; against the "
                 f"measured trial: {measured}")
+
+
+def time_words(solution, in_all_s: float | None = None) -> str:
+    """The times of the result line: "6.6 s (simulated baseline 30.6 s, build 9.2 s; 51.5 s in all)": the design's
+    solve, the simulated baseline's (when solved in the same call), the build and everything (``in_all_s``, else
+    the solution's ``total_seconds`` when known)."""
+    parts = []
+    baseline = getattr(solution, "simulated_baseline_seconds", None)
+    if baseline is not None:
+        parts.append(f"simulated baseline {baseline:.1f} s")
+    parts.append(f"build {solution.build_seconds:.1f} s")
+    total = in_all_s if in_all_s is not None else getattr(solution, "total_seconds", None)
+    return f"{solution.solve_seconds:.1f} s ({', '.join(parts)}" + (f"; {total:.1f} s in all)" if total is not None
+                                                                      else ")")
+
+
+def seconds_summary(solution) -> dict:
+    """``summary.json["seconds"]`` (s): ``build`` (the build's stages and the solver setup), ``simulated_baseline``
+    (its transcription and solve in the same call; None when reused or not solved), ``design`` (the design's
+    solve, its warm start included) and ``total`` (from the build's start to the outputs written; None when not
+    known). ``collocate solve`` adds ``command``: the whole command, from its process start."""
+    start = getattr(solution, "clock_start_s", None)
+    return {"build": solution.build_seconds, "simulated_baseline": solution.simulated_baseline_seconds,
+            "design": solution.solve_seconds, "total": None if start is None else time.perf_counter() - start}
 
 
 def _cues_or_none(model, motion, side: str, threshold_n: float, first_peak_s: float) -> dict | None:
@@ -441,7 +472,8 @@ def write_outputs(solution: Solution, out: Path) -> None:
             "kam_peaks_nm": base_peaks["kam_peaks_nm"]["post"], "kfm_peaks_nm": base_peaks["kfm_peaks_nm"]["post"],
             "tracking_quality": base.tracking_quality(),
             "analysis": analysis_or_error(solution.model, base.motion(), solution.motion(), solution.setup.problem,
-                                           {m: base_peaks[f"{m}_peaks_nm"]["post"] for m in ("kam", "kfm")})}
+                                           {m: base_peaks[f"{m}_peaks_nm"]["post"] for m in ("kam", "kfm")},
+                                           {m: summary[f"{m}_peaks_nm"]["post"] for m in ("kam", "kfm")})}
         versus = {f"{m}_peaks_nm": {"pre": base_peaks[f"{m}_peaks_nm"]["post"],
                                     "post": summary[f"{m}_peaks_nm"]["post"]} for m in ("kam", "kfm")}
         summary["outcome"]["vs_simulated"] = outcome(versus, summary["simulated_baseline"]["analysis"])
@@ -450,6 +482,7 @@ def write_outputs(solution: Solution, out: Path) -> None:
     summary["cues"] = solution.cues(solution.trial_motion(),
                                     (summary["analysis"] or {}).get("event_threshold_n",
                                                                     solution.setup.problem.event_threshold_n))
+    summary["seconds"] = seconds_summary(solution)
     (out / "summary.json").write_text(json.dumps(summary, indent=2, default=float))
 
 
@@ -500,13 +533,15 @@ def write_reproduction(solution: Solution, out: Path) -> dict:
     write_trial(out, model, pre)
     peaks = solution.peak_summary()
     return analysis_or_error(model, pre, solution.motion(), problem,
-                              {m: peaks[f"{m}_peaks_nm"]["pre"] for m in ("kam", "kfm")})
+                             {m: peaks[f"{m}_peaks_nm"]["pre"] for m in ("kam", "kfm")},
+                             {m: peaks[f"{m}_peaks_nm"]["post"] for m in ("kam", "kfm")})
 
 
-def analysis_or_error(model, pre, post, problem, pre_peaks_nm: dict | None = None) -> dict:
+def analysis_or_error(model, pre, post, problem, pre_peaks_nm: dict | None = None,
+                      post_peaks_nm: dict | None = None) -> dict:
     """:func:`_analysis`, or ``{"error": ...}`` when a motion lacks a gait event it needs."""
     try:
-        return _analysis(model, pre, post, problem, pre_peaks_nm)
+        return _analysis(model, pre, post, problem, pre_peaks_nm, post_peaks_nm)
     except CollocateError as exc:
         return {"error": str(exc)}
 
@@ -528,15 +563,19 @@ def outcome(peaks: dict, analysis: dict) -> dict:
             "met": paper_outcome(peaks)["met"]}
 
 
-def _analysis(model, pre, post, problem, pre_peaks_nm: dict | None = None) -> dict:
+def _analysis(model, pre, post, problem, pre_peaks_nm: dict | None = None, post_peaks_nm: dict | None = None) -> dict:
     """``summaries.summarize`` at the problem's event threshold; when either motion's affected foot is already
     loaded above it at the window's first point (a contact model touching early has no heel strike in the
     window), the threshold is raised for both motions to the next 5 N above that load, and recorded.
-    ``pre_peaks_nm``: the solve's own pre knee-moment peaks (N·m), so that every "pre" of a solve is one number."""
+    ``pre_peaks_nm``, ``post_peaks_nm``: the solve's own knee-moment peaks (N·m; summary.json's ``kam_peaks_nm``
+    and ``kfm_peaks_nm``, over the trial's stance), so that every peak of a solve is one number: recomputed here from
+    the post motion, over the stance its own contact gives, they differed (issue 43 item 5: the demo's report gave
+    its second KFM peak after the design as 36.83 N·m in the headline and 38.59 N·m in the table)."""
     side, threshold = problem.affected_side, problem.event_threshold_n
     start_load = max(float(m.foot(side).force[0, 1]) for m in (pre, post))
     used = threshold if start_load <= threshold else 5.0 * math.floor(start_load / 5.0 + 1.0)
-    out = summaries.summarize(model, pre, post, side, problem.height_m, problem.mass_kg, used, pre_peaks_nm)
+    out = summaries.summarize(model, pre, post, side, problem.height_m, problem.mass_kg, used, pre_peaks_nm,
+                              post_peaks_nm)
     out["event_threshold_n"] = used
     if used != threshold:
         out["note"] = (f"event threshold raised from {threshold:g} N to {used:g} N: the {side} foot carries "
