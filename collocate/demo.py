@@ -10,8 +10,8 @@
    no residual actuators, pulled towards a textbook GRF per foot (:func:`target_grf`: no impact,
    no swing contact); its states are the synthetic "IK" and its contact forces the synthetic "GRF", written
    as OpenSim files (``synthetic_ik.mot`` in degrees, ``synthetic_grf.mot`` + ``synthetic_grf_external_loads.xml``).
-3. **KAM problem** (:func:`write_problem`): ``problems/gupta2022_kam_reduction.yaml``'s goals and bounds on the
-   synthetic files (``demo_problem.yaml``), solved with :func:`collocate.solve` into ``kam/``.
+3. **KAM problem** (:func:`write_problem`): ``problems/kam_reduction.yaml``'s settings (``--problem gupta2022``:
+   paper 004's) on the synthetic files (``demo_problem.yaml``), solved with :func:`collocate.solve` into ``kam/``.
 4. **Headline** (:func:`headline`): KAM and KFM peaks against the simulated baseline (the same OCP without knee
    penalties) and against the synthetic trial's inverse dynamics ("measured"), solve times.
 
@@ -51,6 +51,12 @@ DEMO_DATA = Path(__file__).resolve().parent / "demo_data"
 NORMATIVE_FILE = DEMO_DATA / "normative_gait.yaml"
 MODEL_FILE = DEMO_DATA / "gait3d.xml"
 GUPTA_PROBLEM = DEMO_DATA / "gupta2022_kam_reduction.yaml"
+#: the problems the demo can pose on its synthetic participant (``collocate demo --problem``): the recommended one
+#: (the default) and paper 004's as published
+DEMO_PROBLEMS = {"recommended": DEMO_DATA / "kam_reduction.yaml", "gupta2022": GUPTA_PROBLEM}
+#: the sections the demo takes from the problem file (the participant, trial and model are its own)
+PROBLEM_SECTIONS = ("contact_calibration", "dynamics", "window", "mesh", "transcription", "design_space", "goals",
+                    "bounds", "initial_guess", "solver")
 PENETRATION_M = 0.022  # m: depth of the lowest contact sphere below the floor in the normative motion (mean
 # vertical contact force over the cycle ≈ body weight with the Falisse 2019 spheres)
 SYNTHESIS_MARGIN_S = 0.10  # s: the synthesis spans right heel strike − margin … right toe-off + margin
@@ -360,8 +366,8 @@ def write_trial(synthesis: Synthesis, model: Model, folder: Path) -> dict:
 # ---- 3. the KAM problem on the synthetic participant ------------------------------------------------------------
 
 PROBLEM_HEADER = """\
-# Written by `collocate demo`: the KAM-reduction problem of problems/gupta2022_kam_reduction.yaml (paper 004,
-# ../shared/docs/method.md §2; goals, bounds, window, mesh and solver copied) on collocate's synthetic
+# Written by `collocate demo`: the KAM-reduction problem of problems/{source} ({what}; its goals, bounds, design
+# space, contact calibration, dynamics, window, mesh and solver copied) on collocate's synthetic
 # participant: gait3d.xml (generic gait2392 frames and masses, copied here) walking the normative curves of
 # collocate/demo_data/normative_gait.yaml, made dynamically consistent by a tracking solve with the contact model.
 # The synthetic IK is a smooth collocation solution, so it is not filtered again (trial.filter.cutoff_hz: null).
@@ -369,27 +375,34 @@ PROBLEM_HEADER = """\
 """
 
 
-def problem_data(model: Model, transcription: str) -> dict:
-    """The demo problem as YAML-ready data (paths relative to the output folder)."""
-    gupta = yaml.safe_load(GUPTA_PROBLEM.read_text(encoding="utf-8"))
+def problem_data(model: Model, transcription: str, problem: str = "recommended") -> dict:
+    """The demo problem as YAML-ready data (paths relative to the output folder): the sections of
+    :data:`DEMO_PROBLEMS` [``problem``] on the synthetic participant."""
+    source = yaml.safe_load(DEMO_PROBLEMS[problem].read_text(encoding="utf-8"))
+    what = "the recommended problem" if problem == "recommended" else "Gupta 2022 (paper 004)"
     data = {"name": "demo_kam_reduction",
-            "description": "collocate demo: Gupta 2022 KAM reduction on a synthetic participant",
+            "description": f"collocate demo: {what} KAM reduction on a synthetic participant",
             "model": MODEL_FILE.name,
             "participant": {"mass_kg": round(model.total_mass, 4), "height_m": HEIGHT_M, "affected_side": "right"},
             "trial": {"ik": IK_FILE, "grf": GRF_FILE, "mapping": "r=right,l=left", "filter": {"cutoff_hz": None},
                       "event_threshold_n": DEMO_EVENT_THRESHOLD_N}}
-    for key in ("window", "mesh", "transcription", "design_space", "goals", "bounds", "initial_guess", "solver"):
-        data[key] = copy.deepcopy(gupta[key])
+    for key in PROBLEM_SECTIONS:
+        if key in source:
+            data[key] = copy.deepcopy(source[key])
     data["transcription"] = transcription
     return data
 
 
-def write_problem(model: Model, folder: Path, transcription: str = "trapezoidal") -> Path:
-    """Copy the model into ``folder`` and write ``demo_problem.yaml`` there; returns the problem file's path."""
+def write_problem(model: Model, folder: Path, transcription: str = "trapezoidal",
+                  problem: str = "recommended") -> Path:
+    """Copy the model into ``folder`` and write ``demo_problem.yaml`` there (:func:`problem_data`); returns the
+    problem file's path."""
     (folder / MODEL_FILE.name).write_text(MODEL_FILE.read_text(encoding="utf-8"), encoding="utf-8")
     path = folder / PROBLEM_FILE
-    text = yaml.safe_dump(problem_data(model, transcription), sort_keys=False, allow_unicode=True)
-    path.write_text(PROBLEM_HEADER + "\n" + text, encoding="utf-8")
+    text = yaml.safe_dump(problem_data(model, transcription, problem), sort_keys=False, allow_unicode=True)
+    what = "the recommended problem" if problem == "recommended" else "paper 004, ../shared/docs/method.md §2"
+    header = PROBLEM_HEADER.format(source=DEMO_PROBLEMS[problem].name, what=what)
+    path.write_text(header + "\n" + text, encoding="utf-8")
     return path
 
 
@@ -429,12 +442,14 @@ def build_participant(folder: Path, model: Model, mesh_s: float = SYNTHESIS_MESH
 
 
 def run_demo(folder="collocate-demo", transcription: str = "trapezoidal", verbose: bool = False,
-             reuse: bool = False, progress=False, describe: bool = False) -> DemoResult:
+             reuse: bool = False, progress=False, describe: bool = False,
+             problem: str = "recommended") -> DemoResult:
     """The whole demo into ``folder``; ``reuse`` keeps a synthetic participant already there. What it prints
     follows ``collocate solve``: ``verbose``, Ipopt's own output of every solve; ``progress``, a progress line per
     solve (synthesis, simulated baseline, design) as :meth:`CollocationProblem.solve`'s (None: when stdout is a
     terminal and Ipopt's output is off); ``describe``, the built KAM problem (:meth:`CollocationProblem.describe`).
-    By default nothing is printed."""
+    By default nothing is printed. ``problem``: "recommended" (problems/kam_reduction.yaml's settings) or
+    "gupta2022" (paper 004's file)."""
     t0 = time.perf_counter()
     if progress is None:
         progress = sys.stdout.isatty() and not verbose
@@ -447,9 +462,9 @@ def run_demo(folder="collocate-demo", transcription: str = "trapezoidal", verbos
     else:
         record = build_participant(folder, model, verbose=verbose, progress=progress)
     t1 = time.perf_counter()
-    problem = load_problem(write_problem(model, folder, transcription))
+    posed = load_problem(write_problem(model, folder, transcription, problem))
     # the demo folder is the demo's own: a rerun replaces its outputs (docs/demo.md)
-    solution = collocation.build(problem, verbose=describe).solve(folder / "kam", ipopt_output=verbose,
+    solution = collocation.build(posed, verbose=describe).solve(folder / "kam", ipopt_output=verbose,
                                                                   progress=progress, overwrite=True)
     seconds = {"synthesis": 0.0 if record.get("reused") else t1 - t0, "kam_build": solution.build_seconds,
                "kam_solve": solution.solve_seconds, "total": time.perf_counter() - t0}

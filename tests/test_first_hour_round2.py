@@ -506,3 +506,25 @@ def test_5_the_report_states_each_knee_moment_peak_once_naming_its_reference(sha
     for label in ("KFM second peak, measured trial (N·m)", "KFM second peak, simulated baseline (N·m)",
                   "KFM second peak, design (N·m)", "KFM second peak, design vs measured trial (%)"):
         assert label in headers, label
+
+
+def test_4_the_demo_poses_the_recommended_problem_and_paper_004s_one_option_away():
+    """Issue 43 item 4 (second part): the demo ran paper 004's file, whose design bends the knee's alignment."""
+    from collocate import demo
+
+    model = load_model(MODELS / "gait3d.xml")
+    recommended = yaml.safe_load((ROOT / "problems" / "kam_reduction.yaml").read_text())
+    posed = demo.problem_data(model, "trapezoidal")
+    for section in ("goals", "design_space", "bounds", "initial_guess", "contact_calibration", "dynamics"):
+        assert posed[section] == recommended[section], section
+    assert posed["design_space"]["knee_alignment"] == "held"
+    paper = demo.problem_data(model, "trapezoidal", "gupta2022")
+    assert paper["design_space"]["knee_alignment"] == "free" and "torque_tracking" not in paper["goals"]
+    import argparse
+
+    from collocate.commands import demo as command
+
+    parser = argparse.ArgumentParser()
+    command.add_arguments(parser)
+    assert parser.parse_args([]).problem == "recommended"
+    assert parser.parse_args(["--problem", "gupta2022"]).problem == "gupta2022"

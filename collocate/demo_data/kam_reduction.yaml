@@ -1,0 +1,1 @@
+../../problems/kam_reduction.yaml
