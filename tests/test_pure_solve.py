@@ -48,3 +48,17 @@ def test_solve_writes_and_prints_nothing_and_write_writes_the_outputs(tmp_path, 
             "simulated_baseline.npz"} <= set(os.listdir(folder))
     with pytest.raises(CollocateError, match="earlier outputs"):
         solution.write(folder)
+
+
+@pytest.mark.slow
+def test_a_second_solve_of_the_same_built_problem_is_the_same(shared_data):
+    """The built problem is not changed by a solve: the KFM ceiling from the simulated baseline and the
+    Hermite–Simpson warm start act on that solve's own transcription, so a second solve starts from the same point
+    and ends at the same optimum in as many iterations."""
+    built = collocate.build(GUPTA, QUICK + ["transcription=hermite-simpson", "bounds.knee_flexion_moment_max_pct=105",
+                                            "bounds.knee_flexion_moment_reference=simulated_baseline"])
+    x0, bounds = built.transcription.x0.copy(), built.ocp.bound_context
+    first, second = built.solve(), built.solve()
+    assert (built.transcription.x0 == x0).all() and built.ocp.bound_context == bounds
+    assert second.iterations == first.iterations and second.objective == first.objective
+    assert first.transcription.ocp.bound_context.kfm_peaks_nm != bounds.kfm_peaks_nm  # the ceiling was applied

@@ -13,6 +13,7 @@ A formulation is anything with this shape (docs/architecture.md): ``build(proble
 
 from __future__ import annotations
 
+import copy
 import functools
 import os
 import sys
@@ -167,24 +168,27 @@ class CollocationProblem:
             baseline = self._baseline(simulated_baseline, options, warm_start, progress)
             if not isinstance(simulated_baseline, (str, os.PathLike)) and baseline is not None:
                 baseline_seconds = time.perf_counter() - t_base
+        # this solve's own OCP and transcription: the built problem is left as it was (a second solve is the same)
+        ocp, tr, stages = self.ocp, copy.copy(self.transcription), dict(self.stages)
         if relative:
-            self._bound_by(baseline)
+            ocp, tr, stages = self._bound_by(baseline, ocp, tr, stages)
         if start_there and initial_guess is None and baseline is not None:
             initial_guess = {"times": baseline.times, "q": baseline.q, "u": baseline.u, "a": baseline.a,
                              "e": baseline.e}
-        tr = self.transcription
+        solve_warnings = []
         if initial_guess is not None:
-            warm_start = self._use_guess(initial_guess) and warm_start
+            warm_start = self._use_guess(tr, initial_guess, solve_warnings) and warm_start
         with tempfile.TemporaryDirectory() as scratch:
             log = out / "ipopt.log" if out is not None else Path(scratch) / "ipopt.log"
-            result, warm_seconds = self._run(self.ocp, tr, options, log, warm_start, progress)
+            result, warm_seconds = self._run(ocp, tr, options, log, warm_start, progress)
             kept_log = "" if out is not None or not log.is_file() else log.read_text(encoding="utf-8", errors="replace")
-        stages = {**self.stages, "solver setup": result.setup_seconds}
+        stages = {**stages, "solver setup": result.setup_seconds}
         timings = build_profile(stages, result.stats, result.solve_seconds, result.iterations, result.timing,
                                 warm_seconds)
         result.solve_seconds += warm_seconds
         solution = Solution.from_result(self, tr, result, sum(stages.values()), peak_memory_mb(), timings)
         solution.ipopt_log = kept_log
+        solution.solve_warnings = solve_warnings
         if simulated_baseline is not False and baseline is None:
             t_base = time.perf_counter()
             baseline = self._baseline(simulated_baseline, options, warm_start, progress)
@@ -209,18 +213,18 @@ class CollocationProblem:
             return load_points(self, Path(source))
         return self.solve_simulated_baseline(options, warm_start, progress)
 
-    def _bound_by(self, baseline) -> None:
-        """Re-transcribe with the KFM ceiling taken from ``baseline``'s KFM peaks (N·m) in the two halves of the
-        affected stance (the baseline is this problem's own when it has no knee penalties)."""
+    def _bound_by(self, baseline, ocp: TrackingOCP, tr: Transcription, stages: dict):
+        """(OCP, transcription, stages) with the KFM ceiling taken from ``baseline``'s KFM peaks (N·m) in the two
+        halves of the affected stance (the baseline is this problem's own when it has no knee penalties); those
+        given when there is no baseline. The built problem itself is not changed."""
         if baseline is None:
-            return
+            return ocp, tr, stages
         hs, to = self.knee_moments_pre["stance"]
         peaks = tuple(float(p) for p in mechanics.peaks(baseline.times, baseline.knee_moments()["kfm_post"], hs, to))
         t0 = time.perf_counter()
-        self.ocp = replace(self.ocp, bound_context=replace(self.ocp.bound_context, kfm_peaks_nm=peaks))
-        self.transcription = transcribe(self.ocp, parallel=self.parallel, threads=self.threads,
-                                        compile_kernels=self.compile_kernels)
-        self.stages["transcription (KFM ceiling from the simulated baseline)"] = time.perf_counter() - t0
+        ocp = replace(ocp, bound_context=replace(ocp.bound_context, kfm_peaks_nm=peaks))
+        tr = transcribe(ocp, parallel=self.parallel, threads=self.threads, compile_kernels=self.compile_kernels)
+        return ocp, tr, {**stages, "transcription (KFM ceiling from the simulated baseline)": time.perf_counter() - t0}
 
     def simulated_baseline_ocp(self) -> TrackingOCP | None:
         """The OCP of the simulated baseline: the same model, contact, window, mesh, scheme, tracking and bounds,
@@ -244,14 +248,15 @@ class CollocationProblem:
         result.solve_seconds += warm_seconds
         return Solution.from_result(self, tr, result, tr.build_seconds, peak_memory_mb())
 
-    def _use_guess(self, guess: dict) -> bool:
-        """Set the transcription's initial point from ``guess`` (times, q, u, a, e at the collocation points);
-        False when set (no trapezoidal warm start needed), True when the points differ (the guess is ignored)."""
-        tr = self.transcription
+    @staticmethod
+    def _use_guess(tr: Transcription, guess: dict, notes: list) -> bool:
+        """Set ``tr``'s initial point from ``guess`` (times, q, u, a, e at the collocation points); False when set
+        (no trapezoidal warm start needed), True when the points differ (the guess is ignored, a line added to
+        ``notes``)."""
         times = np.asarray(guess["times"], float)
         if times.shape != tr.times.shape or not np.allclose(times, tr.times, atol=1e-9):
-            self.warnings.append(f"initial guess ignored: its {times.size} collocation points are not this "
-                                 f"problem's {tr.times.size}")
+            notes.append(f"initial guess ignored: its {times.size} collocation points are not this "
+                         f"problem's {tr.times.size}")
             return True
         tr.x0 = _guess_vector(tr, guess)
         return False

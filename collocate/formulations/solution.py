@@ -64,6 +64,7 @@ class Solution:
     simulated_baseline: object = None
     solver_message: str = ""  # Ipopt's own last words (its log's EXIT line; why it stopped when it failed)
     ipopt_log: str = field(default="", repr=False)  # Ipopt's full log when the solve had no output folder
+    solve_warnings: list = field(default_factory=list)  # this solve's own (an initial guess ignored, ...)
     #: s: the simulated baseline's transcription and solve in the same solve() call (None: reused or not solved)
     simulated_baseline_seconds: float | None = None
     #: s: the build and the whole solve() call, outputs written (None: not known, e.g. a solution read back)
@@ -119,7 +120,8 @@ class Solution:
         from the plates, the largest change in a coordinate the IK lacks, a simulated baseline that did not converge,
         a simulated knee-moment peak at another phase of the stance than the trial's;
         :mod:`collocate.gait.trust`)."""
-        return list(self.setup.warnings) + self._once("result_warnings", self._result_warnings)
+        return list(self.setup.warnings) + list(self.solve_warnings) + self._once("result_warnings",
+                                                                                   self._result_warnings)
 
     def _result_warnings(self) -> list:
         side = self.setup.problem.affected_side
@@ -626,7 +628,7 @@ def _kfm_ceiling(solution: Solution) -> dict | None:
     if ceiling is None:
         return None
     return {"max_pct": ceiling.max_pct, "reference": ceiling.reference,
-            "reference_peaks_nm": [float(p) for p in solution.setup.ocp.bound_context.kfm_peaks_nm]}
+            "reference_peaks_nm": [float(p) for p in solution.transcription.ocp.bound_context.kfm_peaks_nm]}
 
 
 def versions(log: Path | None = None) -> dict:
