@@ -143,6 +143,10 @@ def test_every_figure_and_the_animations_are_embedded(report, solved):
     assert len(renderers) == len(solved) and set(renderers) <= {"mujoco", "matplotlib"}
 
 
+#: data-keys of numbers read from summary.json itself (the rest are its analysis block's)
+SUMMARY_LEVEL = ("kam_peaks_nm.", "kfm_peaks_nm.", "simulated_baseline.", "cues.")
+
+
 @pytest.mark.solve
 @pytest.mark.slow
 def test_numbers_match_summary_json(report, solved):
@@ -155,7 +159,7 @@ def test_numbers_match_summary_json(report, solved):
             value = leaf(stored[attrs["data-trial"]], attrs["data-key"])
             expected = None if value is None else scale * value
             trial_values += 1
-        elif attrs["data-key"].startswith(("kam_peaks_nm.", "kfm_peaks_nm.", "simulated_baseline.")):  # the solve's own
+        elif attrs["data-key"].startswith(SUMMARY_LEVEL):  # the solve's own
             values = np.array([leaf(s, attrs["data-key"]) for s in stored.values()], float) * scale
             expected = values.mean() if attrs["data-stat"] == "mean" else values.std(ddof=1)
             stats_checked.add((attrs["data-key"], attrs["data-stat"]))
@@ -205,9 +209,11 @@ def test_headline_lists_peaks_lever_arm_and_step_width(report):
     keys = {a["data-key"] for a, _ in Page(headline).numbers}
     # the peaks are summary.json's (computed once by the solve), the rest the analyses' means
     assert {"kam_peaks_nm.pre.0", "kam_peaks_nm.post.0", "kam_peaks_nm.pre.1", "kam_peaks_nm.post.1",
-            "kfm_peaks_nm.pre.0", "kfm_peaks_nm.post.0", "lever_arm.change.frontal_abs_m",
-            "step.change.step_width_m"} <= keys
-    assert "Frontal-plane GRF lever arm" in headline and "Step width" in headline
+            "kfm_peaks_nm.pre.0", "kfm_peaks_nm.post.0", "lever_arm.change.frontal_abs_m"} <= keys
+    # the step width against the simulated baseline, the measured trial beside it (issue 43 item 8)
+    assert {"cues.step_width.change_vs_baseline", "cues.step_width.simulated_baseline",
+            "cues.step_width.measured"} <= keys
+    assert "Frontal-plane GRF lever arm" in headline and "Step width" in headline and "simulated baseline" in headline
 
 
 @pytest.mark.solve
