@@ -27,6 +27,8 @@ import numpy as np
 from ..conventions import COP_MIN_LOAD_N, DEFAULT_EVENT_THRESHOLD_N, FOOT_BODY, GRAVITY, VERTICAL_AXIS
 from ..data import load_trial, parse_mapping
 from ..data.processing import FilterSpec
+from ..gait.cues import trunk_lean_deg
+from ..gait.mechanics import lateral_direction
 from ..gait.reference import trial_excitations
 from ..gait.foot_path import FootOffsets, direction_of, fit_offsets, foot_frames, loaded_side, shifted_path, stance_in
 
@@ -664,9 +666,73 @@ class FootPath(Goal):
 
 
 
+# ---- trunk lean ------------------------------------------------------------------------------------------------
+
+TRUNK_LEAN_VALUES = 5  # per point: target lean (rad), the stance leg's lateral unit vector (3), loaded (1)
+
+
+@dataclass(frozen=True)
+class TrunkLean(Goal):
+    """weight·ρ·(λ − λ*)² (rad²): the trunk's frontal lean λ toward the stance leg (the torso's long axis, body y,
+    from the ground's vertical in the plane across the direction of progression, + toward the leg loaded through
+    the window's middle; :func:`collocate.gait.cues.trunk_lean_deg`) toward the trial's own lean plus
+    ``change_deg``, where that leg is loaded (ρ = 1 above ``trial.event_threshold_n``, else 0). A cue of gait
+    retraining (papers 001–004: trunk lean toward the stance leg lowers the KAM)."""
+
+    weight: float = 0.0
+    change_deg: float = 0.0
+
+    key: ClassVar[str] = "trunk_lean"
+    needs: ClassVar[tuple[str, ...]] = ("q", "trial")
+    schema: ClassVar[dict] = {
+        "type": "object", "additionalProperties": False, "default": {},
+        "description": "weight·(λ − λ_trial − change)² over the stance: the trunk's frontal lean toward the stance "
+                       "leg toward the trial's own lean plus a change (a gait-retraining cue; default off)",
+        "properties": {
+            "weight": {"type": "number", "minimum": 0, "default": 0.0, "description": "weight per rad²; 0 = off"},
+            "change_deg": {"type": "number", "minimum": -30, "maximum": 30, "default": 0.0,
+                           "description": "the lean asked for, deg, added to the trial's at every point; + = "
+                                          "toward the stance leg"}}}
+
+    @classmethod
+    def parameter_count(cls, model):
+        return 1
+
+    @classmethod
+    def reference_count(cls, model):
+        return TRUNK_LEAN_VALUES
+
+    @classmethod
+    def integrand(cls, model, point, ref, par):
+        _, rotations, _ = model.kinematics(point.q)
+        axis = rotations[[1, 4, 7], model.body_id("torso")]  # the torso's y axis in the ground frame (row-major R)
+        lean = ca.atan2(ca.dot(axis, ref[1:4]), axis[VERTICAL_AXIS])
+        return par[0] * ref[4] * (lean - ref[0]) ** 2
+
+    def parameters(self, ctx):
+        return np.array([self.weight])
+
+    def reference(self, ctx, times):
+        model, trial, times = ctx.model, ctx.trial, np.asarray(times, float)
+        q = ctx.reference(times)[0]
+        side = loaded_side(trial, times, ctx.event_threshold_n)
+        direction = direction_of(model, times, q, trial, side)
+        lean = np.radians(trunk_lean_deg(model, q, side, direction) + self.change_deg)
+        loaded = trial.ground_reaction(side, times).force[:, VERTICAL_AXIS] > ctx.event_threshold_n
+        lateral = np.tile(lateral_direction(direction, side), (times.size, 1))
+        return np.column_stack([lean, lateral, loaded.astype(float)])
+
+    @classmethod
+    def from_spec(cls, spec, build):
+        return cls(float(spec["weight"]), float(spec["change_deg"])) if spec["weight"] else None
+
+    def describe(self):
+        return f"trunk_lean (weight {self.weight:g}; {self.change_deg:+g}° toward the stance leg)"
+
+
 #: every goal, in the order their integrands are summed (the YAML schema's ``goals`` section lists them)
 GOALS: tuple[type[Goal], ...] = (CoordinateTracking, GrfTracking, CopTracking, CopInFootTracking, Effort,
-                                 TorqueTracking, FootPath)
+                                 TorqueTracking, FootPath, TrunkLean)
 
 
 def goals_schema() -> dict:
@@ -698,6 +764,6 @@ def split(vector, sizes):
 
 
 __all__ = ["Point", "GoalContext", "Goal", "TrackingGroup", "CoordinateTracking", "GrfTracking", "CopTracking",
-           "CopInFootTracking", "Effort", "TorqueTracking", "FootPath", "GOALS", "goals_schema", "goals_from_spec",
-           "unserved_goal",
+           "CopInFootTracking", "Effort", "TorqueTracking", "FootPath", "TrunkLean", "GOALS", "goals_schema",
+           "goals_from_spec", "unserved_goal",
            "COP_MIN_LOAD_N"]
