@@ -54,6 +54,8 @@ GUPTA_PROBLEM = DEMO_DATA / "gupta2022_kam_reduction.yaml"
 #: the problems the demo can pose on its synthetic participant (``collocate demo --problem``): the recommended one
 #: (the default) and paper 004's as published
 DEMO_PROBLEMS = {"recommended": DEMO_DATA / "kam_reduction.yaml", "gupta2022": GUPTA_PROBLEM}
+#: how the written problem file and its description name each of :data:`DEMO_PROBLEMS`
+DEMO_PROBLEM_NAMES = {"recommended": "the recommended problem", "gupta2022": "Gupta 2022, paper 004"}
 #: the sections the demo takes from the problem file (the participant, trial and model are its own)
 PROBLEM_SECTIONS = ("contact_calibration", "dynamics", "window", "mesh", "transcription", "design_space", "goals",
                     "bounds", "initial_guess", "solver")
@@ -379,7 +381,7 @@ def problem_data(model: Model, transcription: str, problem: str = "recommended")
     """The demo problem as YAML-ready data (paths relative to the output folder): the sections of
     :data:`DEMO_PROBLEMS` [``problem``] on the synthetic participant."""
     source = yaml.safe_load(DEMO_PROBLEMS[problem].read_text(encoding="utf-8"))
-    what = "the recommended problem" if problem == "recommended" else "Gupta 2022 (paper 004)"
+    what = DEMO_PROBLEM_NAMES[problem]
     data = {"name": "demo_kam_reduction",
             "description": f"collocate demo: {what} KAM reduction on a synthetic participant",
             "model": MODEL_FILE.name,
@@ -400,8 +402,7 @@ def write_problem(model: Model, folder: Path, transcription: str = "trapezoidal"
     (folder / MODEL_FILE.name).write_text(MODEL_FILE.read_text(encoding="utf-8"), encoding="utf-8")
     path = folder / PROBLEM_FILE
     text = yaml.safe_dump(problem_data(model, transcription, problem), sort_keys=False, allow_unicode=True)
-    what = "the recommended problem" if problem == "recommended" else "paper 004, ../shared/docs/method.md §2"
-    header = PROBLEM_HEADER.format(source=DEMO_PROBLEMS[problem].name, what=what)
+    header = PROBLEM_HEADER.format(source=DEMO_PROBLEMS[problem].name, what=DEMO_PROBLEM_NAMES[problem])
     path.write_text(header + "\n" + text, encoding="utf-8")
     return path
 

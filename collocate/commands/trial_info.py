@@ -33,6 +33,7 @@ def summary(trial, threshold_n: float) -> dict:
     events = {f: {"heel_strike": e.heel_strike.tolist(), "toe_off": e.toe_off.tolist()} for f, e in detected.items()}
     peaks = {f: trial.peak_vertical_n(f) for f in feet}
     ik, grf = trial.coordinates.time, trial.foot(feet[0]).time
+    swapped = trial.mapping_mismatch()
     return {
         "ik": {"file": trial.sources["ik"], "rate_hz": trial.coordinates.rate_hz, "span_s": [ik[0], ik[-1]],
                "coordinates": len(trial.coordinate_names)},
@@ -47,8 +48,7 @@ def summary(trial, threshold_n: float) -> dict:
         "peak_vertical_grf_n": peaks,
         "peak_vertical_grf_bw": {f: (p / bw if bw else None) for f, p in peaks.items()},
         "notes": trial.conversions + ([] if bw else ["no mass given (--mass-kg or --model): peaks in N only"])
-        + ([f"warning: {trial.mapping_mismatch()}; the CoP implies --mapping {trial.implied_mapping}"]
-           if trial.mapping_mismatch() else []),
+        + ([f"warning: {swapped}; the CoP implies --mapping {trial.implied_mapping}"] if swapped else []),
     }
 
 

@@ -164,10 +164,7 @@ class CollocationProblem:
                                     "simulated_baseline: true in the study file)")
         baseline_seconds = None
         if relative or start_there:
-            t_base = time.perf_counter()
-            baseline = self._baseline(simulated_baseline, options, warm_start, progress)
-            if not isinstance(simulated_baseline, (str, os.PathLike)) and baseline is not None:
-                baseline_seconds = time.perf_counter() - t_base
+            baseline, baseline_seconds = self._baseline(simulated_baseline, options, warm_start, progress)
         # this solve's own OCP and transcription: the built problem is left as it was (a second solve is the same)
         ocp, tr, stages = self.ocp, copy.copy(self.transcription), dict(self.stages)
         if relative:
@@ -190,10 +187,7 @@ class CollocationProblem:
         solution.ipopt_log = kept_log
         solution.solve_warnings = solve_warnings
         if simulated_baseline is not False and baseline is None:
-            t_base = time.perf_counter()
-            baseline = self._baseline(simulated_baseline, options, warm_start, progress)
-            if not isinstance(simulated_baseline, (str, os.PathLike)) and baseline is not None:
-                baseline_seconds = time.perf_counter() - t_base
+            baseline, baseline_seconds = self._baseline(simulated_baseline, options, warm_start, progress)
         if simulated_baseline is not False:
             solution.simulated_baseline = baseline
         solution.simulated_baseline_seconds = baseline_seconds
@@ -208,10 +202,13 @@ class CollocationProblem:
         return solution
 
     def _baseline(self, source, options: dict, warm_start: bool, progress: bool):
-        """The simulated baseline: reused from ``source`` (a ``simulated_baseline.npz``) or solved."""
+        """(the simulated baseline, the seconds its transcription and solve took): reused from ``source`` (a
+        ``simulated_baseline.npz``; seconds None) or solved (None, None when the problem has no knee penalties)."""
         if isinstance(source, (str, os.PathLike)):
-            return load_points(self, Path(source))
-        return self.solve_simulated_baseline(options, warm_start, progress)
+            return load_points(self, Path(source)), None
+        t0 = time.perf_counter()
+        baseline = self.solve_simulated_baseline(options, warm_start, progress)
+        return baseline, None if baseline is None else time.perf_counter() - t0
 
     def _bound_by(self, baseline, ocp: TrackingOCP, tr: Transcription, stages: dict):
         """(OCP, transcription, stages) with the KFM ceiling taken from ``baseline``'s KFM peaks (N·m) in the two
@@ -279,7 +276,7 @@ def build(problem: Problem, *, parallel: str = "thread", threads: int = DEFAULT_
           compile_kernels: bool | str | None = None, verbose: bool = False) -> CollocationProblem:
     """Resolve ``problem`` against its model and trial and transcribe it (see the module docstring).
     ``parallel``/``threads``: how the per-point kernels are mapped over the points; ``compile_kernels``: how the
-    per-point derivative kernels are evaluated (:func:`~collocate.formulations.model.kernels.kernel_mode`: True,
+    per-point derivative kernels are evaluated (:func:`~collocate.model.kernels.kernel_mode`: True,
     False or 'auto', 'vm', 'compiled'; default ``$COLLOCATE_KERNELS`` or 'auto', compiled C when the model family's
     kernels are cached, else the SX VM while they are built in the background); ``verbose``: print
     :meth:`CollocationProblem.describe`."""

@@ -22,12 +22,17 @@ PLATE_MASS_TOLERANCE = 0.15
 MODEL_MASS_TOLERANCE = 0.30
 
 
+def _vertical(trial) -> tuple[np.ndarray, np.ndarray]:
+    """(time (s), vertical ground reaction (N) per foot, feet × samples) of the trial's plates."""
+    feet = list(trial.feet.values())
+    return np.asarray(feet[0].time, float), np.array([np.asarray(f.vertical_n, float) for f in feet])
+
+
 def plate_cycles(trial, threshold_n: float = DEFAULT_EVENT_THRESHOLD_N) -> list[tuple[float, float]]:
     """Whole gait cycles (heel strike, the same foot's next heel strike; s) of either foot in which some foot's
     vertical ground reaction exceeds ``threshold_n`` (N) in every sample: every stance in them is on the plates."""
-    feet = list(trial.feet.values())
-    time = np.asarray(feet[0].time, float)
-    loaded = np.any([np.asarray(f.vertical_n, float) > threshold_n for f in feet], axis=0)
+    time, vertical = _vertical(trial)
+    loaded = np.any(vertical > threshold_n, axis=0)
     cycles = []
     for foot in trial.feet:
         strikes = trial.events(foot, threshold_n).heel_strike
@@ -44,9 +49,8 @@ def plate_mass_kg(trial, threshold_n: float = DEFAULT_EVENT_THRESHOLD_N) -> tupl
     cycles = plate_cycles(trial, threshold_n)
     if not cycles:
         return None, 0
-    feet = list(trial.feet.values())
-    time = np.asarray(feet[0].time, float)
-    total = np.sum([np.asarray(f.vertical_n, float) for f in feet], axis=0)
+    time, vertical = _vertical(trial)
+    total = vertical.sum(axis=0)
     means = [float(np.mean(total[(time >= start) & (time < end)])) for start, end in cycles]
     return float(np.mean(means)) / GRAVITY, len(cycles)
 
